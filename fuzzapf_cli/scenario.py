@@ -1,0 +1,664 @@
+"""Scenario schema (pydantic v2) and the YAML loader that locates every error.
+
+The pydantic models below are the single source of truth for what a scenario file may
+contain; the JSON Schema (`fuzzapf schema`) and the docs are generated from them. Defaults
+that come from the paper (gains, fuzzy sets, rule tables) live in `data/*.yaml`.
+
+`load_scenario(path)` parses YAML with a loader that keeps the line and column of every key
+and value, validates, and turns each problem into `file:line:column: field.path: message`.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+import types
+import typing
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+# --------------------------------------------------------------------------- defaults
+
+
+@cache
+def _data(name: str) -> dict[str, Any]:
+    text = resources.files("fuzzapf_cli").joinpath("data", name).read_text(encoding="utf-8")
+    return yaml.safe_load(text)
+
+
+def default_values() -> dict[str, Any]:
+    """The non-geometric defaults of a scenario (`data/defaults.yaml`), as a fresh copy."""
+    return copy.deepcopy(_data("defaults.yaml"))
+
+
+def paper_fuzzy_spec() -> dict[str, Any]:
+    """The paper's two controllers (`data/paper_fuzzy.yaml`), as a fresh plain dict."""
+    return copy.deepcopy(_data("paper_fuzzy.yaml"))
+
+
+_D = _data("defaults.yaml")
+
+# --------------------------------------------------------------------------- field types
+
+Num = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
+NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]
+Vec2 = tuple[Num, Num]
+Outcome = Literal["reached", "collision", "stuck", "timeout"]
+PlannerKind = Literal["traditional", "improved", "fuzzy"]
+PLANNER_KINDS: tuple[str, ...] = typing.get_args(PlannerKind)
+
+
+class Located(ValueError):
+    """Raised by validators to report problems at paths below the validated object.
+
+    pydantic keeps the exception in the error's context, so the loader can append each
+    relative path to the object's location and point at the exact YAML node.
+    """
+
+    def __init__(self, problems: list[tuple[tuple[str | int, ...], str]]):
+        self.problems = problems
+        super().__init__("; ".join(f"{_fmt_loc(loc) or '<root>'}: {m}" for loc, m in problems))
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# --------------------------------------------------------------------------- bodies
+
+
+class Units(_Model):
+    meters_per_unit: Positive = Field(
+        _D["units"]["meters_per_unit"], description="Length of one scenario unit in metres."
+    )
+
+
+class Sim(_Model):
+    dt: Positive = Field(_D["sim"]["dt"], description="Time step in seconds.")
+    max_steps: Annotated[int, Field(strict=True, gt=0)] = Field(
+        _D["sim"]["max_steps"], description="Steps before the run ends as `timeout`."
+    )
+    seed: Annotated[int, Field(strict=True)] = Field(
+        _D["sim"]["seed"], description="Seed for anything random in the run."
+    )
+
+
+class Robot(_Model):
+    start: Vec2 = Field(description="Start position [x, y], scenario units.")
+    velocity: Vec2 = Field((0.0, 0.0), description="Initial velocity [vx, vy], units/s.")
+    radius: Positive = Field(0.5, description="Body radius, scenario units.")
+    speed: Positive | None = Field(
+        None,
+        description="Cruise speed, units/s. Default: |velocity| (or max_speed when that is 0).",
+    )
+    max_speed: Positive | None = Field(None, description="Speed limit, units/s.")
+    max_accel: Positive | None = Field(None, description="Acceleration limit, units/s².")
+
+
+class Goal(_Model):
+    position: Vec2 = Field(description="Initial goal (target) position [x, y].")
+    velocity: Vec2 = Field((0.0, 0.0), description="Target velocity [vx, vy], units/s.")
+    tolerance: Positive = Field(0.5, description="Reached when the robot centre is this close.")
+
+
+class ScheduleEntry(_Model):
+    t: NonNegative = Field(description="Time (s) from which this velocity applies.")
+    velocity: Vec2
+
+
+class Obstacle(_Model):
+    name: str | None = Field(None, description="Label used in reports and logs.")
+    position: Vec2 = Field(description="Initial centre [x, y], scenario units.")
+    velocity: Vec2 = Field((0.0, 0.0), description="Velocity [vx, vy] until a schedule entry.")
+    velocity_schedule: list[ScheduleEntry] = Field(
+        default_factory=list,
+        description="Piecewise-constant velocity: from each entry's t on, its velocity.",
+    )
+    radius: Positive = Field(0.5, description="Body radius, scenario units.")
+    influence: Positive = Field(5.0, description="rho_0, measured from the obstacle surface.")
+
+    @field_validator("velocity_schedule")
+    @classmethod
+    def _increasing(cls, v: list[ScheduleEntry]) -> list[ScheduleEntry]:
+        bad = [
+            ((i, "t"), f"must be later than the previous entry's t = {v[i - 1].t:g}")
+            for i in range(1, len(v))
+            if v[i].t <= v[i - 1].t
+        ]
+        if bad:
+            raise Located(bad)
+        return v
+
+
+# --------------------------------------------------------------------------- fuzzy sets
+
+
+class _SetBase(_Model):
+    name: str = Field(min_length=1)
+    aliases: list[str] = Field(default_factory=list, description="Other accepted names.")
+
+
+class GaussSet(_SetBase):
+    mf: Literal["gauss"] = "gauss"
+    mean: Num
+    sigma: Positive
+
+
+class TriSet(_SetBase):
+    mf: Literal["tri"]
+    points: tuple[Num, Num, Num] = Field(description="[a, b, c], a <= b <= c; peak at b.")
+
+    @field_validator("points")
+    @classmethod
+    def _ordered(cls, p: tuple[float, ...]) -> tuple[float, ...]:
+        if not (p[0] <= p[1] <= p[2]) or p[0] == p[2]:
+            raise ValueError("must satisfy a <= b <= c with a < c")
+        return p
+
+
+class TrapSet(_SetBase):
+    mf: Literal["trap"]
+    points: tuple[Num, Num, Num, Num] = Field(description="[a, b, c, d], a <= b <= c <= d.")
+
+    @field_validator("points")
+    @classmethod
+    def _ordered(cls, p: tuple[float, ...]) -> tuple[float, ...]:
+        if not (p[0] <= p[1] <= p[2] <= p[3]) or p[0] == p[3]:
+            raise ValueError("must satisfy a <= b <= c <= d with a < d")
+        return p
+
+
+FuzzySet = Annotated[Union[GaussSet, TriSet, TrapSet], Field(discriminator="mf")]  # noqa: UP007
+
+
+class FuzzyVariable(_Model):
+    name: str = Field(min_length=1)
+    universe: Vec2 = Field(description="[lo, hi]; inputs outside are clipped to it.")
+    period: Positive | None = Field(
+        None, description="For angles: memberships use the distance wrapped by this period."
+    )
+    sets: list[FuzzySet] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _check(self) -> FuzzyVariable:
+        problems: list[tuple[tuple[str | int, ...], str]] = []
+        lo, hi = self.universe
+        if not lo < hi:
+            problems.append((("universe",), f"lower bound {lo:g} must be below upper {hi:g}"))
+        seen: dict[str, int] = {}
+        for i, s in enumerate(self.sets):
+            for label in (s.name, *s.aliases):
+                if label in seen:
+                    problems.append(
+                        (("sets", i, "name"), f"name {label!r} already used by set {seen[label]}")
+                    )
+                seen[label] = i
+        if problems:
+            raise Located(problems)
+        return self
+
+    def index_of(self, label: str) -> int | None:
+        """Index of the set called `label` (its name or an alias), else None."""
+        for i, s in enumerate(self.sets):
+            if label == s.name or label in s.aliases:
+                return i
+        return None
+
+
+class ControllerSpec(_Model):
+    """A two-input, one-output Mamdani controller: sets of each variable and the rule table."""
+
+    inputs: list[FuzzyVariable] = Field(min_length=2, max_length=2)
+    output: FuzzyVariable
+    rules: list[list[str]] = Field(
+        description="One row per set of input 1, one output-set name per set of input 2."
+    )
+
+    @model_validator(mode="after")
+    def _table(self) -> ControllerSpec:
+        rows, cols = (len(v.sets) for v in self.inputs)
+        names = [s.name for s in self.output.sets]
+        problems: list[tuple[tuple[str | int, ...], str]] = []
+        if len(self.rules) != rows:
+            problems.append(
+                (("rules",), f"needs {rows} rows (one per set of {self.inputs[0].name!r}), "
+                 f"got {len(self.rules)}")
+            )
+        for i, row in enumerate(self.rules):
+            if len(row) != cols:
+                problems.append(
+                    (("rules", i), f"needs {cols} cells (one per set of {self.inputs[1].name!r}), "
+                     f"got {len(row)}")
+                )
+            for j, cell in enumerate(row):
+                if self.output.index_of(cell) is None:
+                    hint = _did_you_mean(cell, names)
+                    problems.append(
+                        (("rules", i, j),
+                         f"{cell!r} is not a set of output {self.output.name!r} "
+                         f"(sets: {', '.join(names)}){hint}")
+                    )
+        if problems:
+            raise Located(problems)
+        return self
+
+    def rule_indices(self) -> list[list[int]]:
+        """The rule table as output-set indices (aliases resolved)."""
+        return [[self.output.index_of(c) for c in row] for row in self.rules]  # type: ignore[misc]
+
+
+def _deep_merge(base: Any, override: Any) -> Any:
+    if isinstance(base, dict) and isinstance(override, dict):
+        out = dict(base)
+        for k, v in override.items():
+            out[k] = _deep_merge(base[k], v) if k in base else v
+        return out
+    return override
+
+
+class FuzzyConfig(_Model):
+    """The two controllers. Keys given in a scenario replace the paper's (lists wholesale)."""
+
+    resolution: Annotated[int, Field(strict=True, ge=11)] = Field(
+        description="Samples of each output universe for the centroid."
+    )
+    eta: ControllerSpec = Field(description="Controller 1: (d, theta) -> eta. Table 1.")
+    k_v_rep: ControllerSpec = Field(description="Controller 2: (dv, theta) -> K'_v. Table 2.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _onto_paper(cls, data: Any) -> Any:
+        if data is None:
+            data = {}
+        if isinstance(data, dict):
+            return _deep_merge(paper_fuzzy_spec(), data)
+        return data
+
+
+def _paper_fuzzy() -> FuzzyConfig:
+    return FuzzyConfig.model_validate({})
+
+
+class Planner(_Model):
+    kind: PlannerKind = Field(_D["planner"]["kind"], description="Planner used by `run`.")
+    xi: Positive = Field(_D["planner"]["xi"], description="Attraction gain ξ.")
+    eta: Positive = Field(_D["planner"]["eta"], description="Fixed repulsion gain η.")
+    n: Positive = Field(_D["planner"]["n"], description="Goal-distance exponent n.")
+    k_v: NonNegative = Field(_D["planner"]["k_v"], description="Velocity gain K_v (attraction).")
+    k_v_rep: NonNegative = Field(
+        _D["planner"]["k_v_rep"], description="Fixed velocity gain K'_v (repulsion, improved)."
+    )
+    velocity_repulsion: Literal["closing", "literal"] = Field(
+        _D["planner"]["velocity_repulsion"],
+        description="Reading of eq (10)'s K'_v(v - v0) term; see docs/model.md.",
+    )
+    fuzzy: FuzzyConfig = Field(default_factory=_paper_fuzzy)
+
+
+class Expect(_Model):
+    """Expected outcome per planner, checked by `run --check` and the tests."""
+
+    traditional: Outcome | None = None
+    improved: Outcome | None = None
+    fuzzy: Outcome | None = None
+
+
+class Scenario(_Model):
+    name: str | None = Field(None, description="Defaults to the file stem.")
+    description: str = ""
+    units: Units = Field(default_factory=Units)
+    sim: Sim = Field(default_factory=Sim)
+    robot: Robot
+    goal: Goal
+    obstacles: list[Obstacle] = Field(default_factory=list)
+    planner: Planner = Field(default_factory=Planner)
+    expect: Expect = Field(default_factory=Expect)
+
+    @model_validator(mode="after")
+    def _geometry(self) -> Scenario:
+        problems: list[tuple[tuple[str | int, ...], str]] = []
+        sx, sy = self.robot.start
+        gx, gy = self.goal.position
+        for i, ob in enumerate(self.obstacles):
+            ox, oy = ob.position
+            label = _obstacle_label(i, ob)
+            gap = math.hypot(sx - ox, sy - oy) - ob.radius - self.robot.radius
+            if gap < 0:
+                problems.append(
+                    (("robot", "start"),
+                     f"robot starts inside {label} at ({ox:g}, {oy:g}): bodies overlap by "
+                     f"{-gap:.3g} units")
+                )
+            if math.hypot(gx - ox, gy - oy) < ob.radius:
+                problems.append(
+                    (("goal", "position"),
+                     f"goal lies inside the body of {label} at ({ox:g}, {oy:g}); a goal inside "
+                     f"its influence is allowed, inside its body it is unreachable")
+                )
+        if problems:
+            raise Located(problems)
+        return self
+
+
+def _obstacle_label(i: int, ob: Obstacle) -> str:
+    return f"obstacles[{i}]" + (f" ({ob.name!r})" if ob.name else "")
+
+
+# --------------------------------------------------------------------------- YAML loading
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader reading YAML 1.2 floats: PyYAML's 1.1 rules read `1e3` as a string."""
+
+
+_FLOAT_RE = re.compile(
+    r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""",
+    re.X,
+)
+_Loader.yaml_implicit_resolvers = {
+    ch: [(tag, rx) for tag, rx in lst if tag != "tag:yaml.org,2002:float"]
+    for ch, lst in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_RE, list("-+0123456789."))
+
+
+class ScenarioError(ValueError):
+    """A scenario file is wrong. Carries the first problem's location and all problems.
+
+    `str(err)` is one `file:line:column: field: message` line per problem.
+    """
+
+    def __init__(self, problems: list[Problem]):
+        self.problems = problems
+        first = problems[0]
+        self.path, self.line, self.column, self.field = (
+            first.path, first.line, first.column, first.field
+        )
+        super().__init__("\n".join(p.format() for p in problems))
+
+
+class Problem(typing.NamedTuple):
+    path: str
+    line: int | None  # 1-based
+    column: int | None  # 1-based
+    field: str  # e.g. "obstacles[2].radius", "" for the whole file
+    message: str
+
+    def format(self) -> str:
+        where = self.path
+        if self.line is not None:
+            where += f":{self.line}:{self.column}"
+        field = f" {self.field}:" if self.field else ""
+        return f"{where}:{field} {self.message}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return self._asdict()
+
+
+Loc = tuple[str | int, ...]
+
+
+class _Marked(typing.NamedTuple):
+    data: Any
+    values: dict[Loc, yaml.Mark]  # where each value starts
+    keys: dict[Loc, yaml.Mark]  # where each mapping key starts
+
+
+def _compose(text: str, path: str) -> _Marked:
+    loader = _Loader(text)
+    try:
+        root = loader.get_single_node()
+        values: dict[Loc, yaml.Mark] = {}
+        keys: dict[Loc, yaml.Mark] = {}
+        dups: list[Problem] = []
+
+        def build(node: yaml.Node, loc: Loc) -> Any:
+            values[loc] = node.start_mark
+            if isinstance(node, yaml.MappingNode):
+                own = {id(k) for k, _ in node.value if k.tag != "tag:yaml.org,2002:merge"}
+                loader.flatten_mapping(node)  # resolves `<<` merge keys
+                out: dict[Any, Any] = {}
+                own_keys: set[Any] = set()
+                for knode, vnode in node.value:
+                    key = loader.construct_object(knode, deep=True)
+                    if not isinstance(key, str | int | float | bool):
+                        raise yaml.constructor.ConstructorError(
+                            None, None, "mapping keys must be plain scalars", knode.start_mark
+                        )
+                    if id(knode) in own and key in own_keys:
+                        m = knode.start_mark
+                        dups.append(
+                            Problem(path, m.line + 1, m.column + 1, _fmt_loc((*loc, key)),
+                                    f"duplicate key {key!r} (an earlier value would be ignored)")
+                        )
+                    if id(knode) in own:
+                        own_keys.add(key)
+                    keys[(*loc, key)] = knode.start_mark
+                    out[key] = build(vnode, (*loc, key))
+                return out
+            if isinstance(node, yaml.SequenceNode):
+                return [build(item, (*loc, i)) for i, item in enumerate(node.value)]
+            return loader.construct_object(node, deep=True)
+
+        data = None if root is None else build(root, ())
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        msg = " ".join(str(x) for x in (exc.context, exc.problem) if x) or str(exc)
+        line = mark.line + 1 if mark else None
+        col = mark.column + 1 if mark else None
+        raise ScenarioError([Problem(path, line, col, "", f"YAML syntax error: {msg}")]) from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError([Problem(path, None, None, "", f"YAML error: {exc}")]) from None
+    finally:
+        loader.dispose()
+    if dups:
+        raise ScenarioError(dups)
+    return _Marked(data, values, keys)
+
+
+def _fmt_loc(loc: Loc) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _did_you_mean(word: str, options: typing.Iterable[str]) -> str:
+    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _unwrap(tp: Any) -> list[Any]:
+    """The model classes / containers a type annotation may hold."""
+    origin = typing.get_origin(tp)
+    if origin is Annotated:
+        return _unwrap(typing.get_args(tp)[0])
+    if origin in (Union, types.UnionType):
+        return [t for a in typing.get_args(tp) for t in _unwrap(a)]
+    return [tp]
+
+
+def _models_at(loc: Loc) -> list[type[BaseModel]]:
+    """The scenario model classes that can sit at `loc` (for 'did you mean' hints)."""
+    current: list[Any] = [Scenario]
+    for part in loc:
+        nxt: list[Any] = []
+        for tp in current:
+            origin = typing.get_origin(tp)
+            if isinstance(tp, type) and issubclass(tp, BaseModel):
+                if isinstance(part, str) and part in tp.model_fields:
+                    nxt += _unwrap(tp.model_fields[part].annotation)
+            elif origin in (list, tuple) and isinstance(part, int):
+                nxt += [t for a in typing.get_args(tp) if a is not Ellipsis for t in _unwrap(a)]
+            elif origin is dict and isinstance(part, str):
+                nxt += _unwrap(typing.get_args(tp)[1])
+        current = nxt
+    return [t for t in current if isinstance(t, type) and issubclass(t, BaseModel)]
+
+
+def _message(err: dict[str, Any], loc: Loc, data_here: Any) -> str:
+    kind, ctx = err["type"], err.get("ctx") or {}
+    if kind == "extra_forbidden":
+        key = str(loc[-1])
+        fields = {f for m in _models_at(loc[:-1]) for f in m.model_fields}
+        return f"unknown key {key!r}" + _did_you_mean(key, fields)
+    if kind == "missing":
+        return "required key is missing"
+    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
+              "less_than_equal": "<="}[kind]
+        bound = next(iter(ctx.values()))
+        return f"must be {op} {bound}, got {err['input']!r}"
+    if kind == "finite_number":
+        return f"must be a finite number, got {err['input']!r}"
+    if kind in ("float_type", "int_type", "float_parsing", "int_parsing", "int_from_float"):
+        want = "an integer" if kind.startswith("int") else "a number"
+        return f"must be {want}, got {err['input']!r}"
+    if kind in ("too_long", "too_short") and ctx.get("field_type") == "Tuple":
+        n = ctx.get("max_length") or ctx.get("min_length")
+        return f"must have exactly {n} numbers, got {len(data_here or [])}: {err['input']!r}"
+    if kind in ("too_long", "too_short") and isinstance(data_here, list):
+        want = ctx.get("max_length") if kind == "too_long" else ctx.get("min_length")
+        return f"must have {'at most' if kind == 'too_long' else 'at least'} {want} items, " \
+            f"got {len(data_here)}"
+    if kind == "tuple_type" or (kind in ("too_long", "too_short")):
+        return f"must be a list of numbers [x, y], got {err['input']!r}"
+    if kind == "literal_error":
+        return f"must be one of {ctx.get('expected')}, got {err['input']!r}"
+    if kind == "union_tag_invalid":
+        return f"unknown kind {ctx.get('tag')!r}; expected one of {ctx.get('expected_tags')}"
+    msg = err["msg"]
+    return msg.removeprefix("Value error, ")
+
+
+def _problems_from(exc: ValidationError, marked: _Marked, path: str) -> list[Problem]:
+    problems: list[Problem] = []
+    for err in exc.errors():
+        raw_loc = tuple(err["loc"])
+        if err["type"] == "union_tag_invalid":
+            raw_loc += (err["ctx"]["discriminator"].strip("'"),)
+        ctx_err = (err.get("ctx") or {}).get("error")
+        subs = ctx_err.problems if isinstance(ctx_err, Located) else [((), None)]
+        for rel, sub_msg in subs:
+            loc, node = _resolve(raw_loc + tuple(rel), marked.data)
+            if err["type"] == "extra_forbidden" and loc in marked.keys:
+                mark = marked.keys[loc]
+            else:
+                mark = next(
+                    (marked.values[loc[:i]] for i in range(len(loc), -1, -1)
+                     if loc[:i] in marked.values), None
+                )
+            msg = sub_msg if sub_msg is not None else _message(err, loc, node)
+            problems.append(
+                Problem(path, mark.line + 1 if mark else None, mark.column + 1 if mark else None,
+                        _fmt_loc(loc), msg)
+            )
+    problems.sort(key=lambda p: (p.line or 0, p.column or 0))
+    return problems
+
+
+def _resolve(loc: Loc, data: Any) -> tuple[Loc, Any]:
+    """Drop the parts of a pydantic loc that are not in the document (union tags, etc.)."""
+    out: list[str | int] = []
+    node: Any = data
+    for part in loc:
+        in_dict = isinstance(node, dict) and part in node
+        in_list = isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+        if in_dict or in_list:
+            node = node[part]
+            out.append(part)
+        elif isinstance(part, str) and part in {"gauss", "tri", "trap"} and isinstance(node, dict):
+            continue  # discriminated-union tag
+        else:
+            out.append(part)
+            node = None
+    return tuple(out), node
+
+
+def parse_scenario(text: str, path: str = "<string>", *, stem: str | None = None) -> Scenario:
+    """Validate scenario YAML text; raise ScenarioError with every located problem."""
+    marked = _compose(text, path)
+    data = marked.data
+    if data is None:
+        raise ScenarioError(
+            [Problem(path, 1, 1, "", "file is empty; a scenario needs at least robot and goal")]
+        )
+    if not isinstance(data, dict):
+        m = marked.values[()]
+        raise ScenarioError(
+            [Problem(path, m.line + 1, m.column + 1, "",
+                     f"a scenario must be a mapping of keys, got a {type(data).__name__}")]
+        )
+    if data.get("name") is None and stem is not None:
+        data = {**data, "name": stem}
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(_problems_from(exc, marked, path)) from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario file. Raises ScenarioError (a ValueError) on any problem."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        why = "no such file"
+    except IsADirectoryError:
+        why = "is a directory, not a scenario file"
+    except (OSError, UnicodeDecodeError) as exc:
+        why = f"cannot read: {exc}"
+    else:
+        return parse_scenario(text, str(p), stem=p.stem)
+    raise ScenarioError([Problem(str(p), None, None, "", why)])
+
+
+# --------------------------------------------------------------------------- bundled files
+
+
+def bundled_dir() -> Path:
+    """Folder of the bundled scenarios: inside the installed package, else the repo's."""
+    packaged = Path(str(resources.files("fuzzapf_cli"))) / "scenarios"
+    if packaged.is_dir():
+        return packaged
+    return Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def bundled_scenarios() -> dict[str, Path]:
+    """Bundled scenario names (file stems) to paths, sorted by name."""
+    d = bundled_dir()
+    return {p.stem: p for p in sorted(d.glob("*.yaml"))} if d.is_dir() else {}
+
+
+def resolve_scenario(ref: str) -> Path:
+    """A path if `ref` names an existing file, else the bundled scenario of that name."""
+    p = Path(ref)
+    if p.exists() or p.suffix in (".yaml", ".yml") or "/" in ref:
+        return p
+    found = bundled_scenarios()
+    if ref in found:
+        return found[ref]
+    hint = _did_you_mean(ref, found)
+    raise ScenarioError(
+        [Problem(ref, None, None, "", "no such file, and no bundled scenario of that name"
+                 f"{hint} (see `fuzzapf scenarios`)")]
+    )

@@ -1,0 +1,197 @@
+"""Scenario schema and located errors: every bad file names its line and field, exit 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from fuzzapf_cli.scenario import (
+    Scenario,
+    ScenarioError,
+    bundled_scenarios,
+    load_scenario,
+)
+
+MINIMAL = """\
+robot: {start: [0, 0], velocity: [0.2, 0.4]}
+goal: {position: [10, 10]}
+"""
+
+# (case, yaml text, expected line, expected field, fragment of the message)
+BAD = [
+    ("yaml-syntax", "robot: {start: [0, 0]\ngoal: {position: [1, 1]}\n", 2, "", "YAML syntax"),
+    ("misspelt-key", MINIMAL + "obstacle:\n  - position: [5, 5]\n", 3, "obstacle",
+     "did you mean 'obstacles'"),
+    ("misspelt-nested", "robot: {start: [0, 0], radious: 1}\ngoal: {position: [1, 1]}\n", 1,
+     "robot.radious", "did you mean 'radius'"),
+    ("negative-radius", MINIMAL + "obstacles:\n  - position: [5, 5]\n    radius: -1\n", 5,
+     "obstacles[0].radius", "must be > 0"),
+    ("nan", MINIMAL + "obstacles:\n  - position: [5, .nan]\n", 4, "obstacles[0].position[1]",
+     "finite"),
+    ("three-vector", "robot: {start: [0, 0, 0]}\ngoal: {position: [1, 1]}\n", 1, "robot.start",
+     "exactly 2 numbers"),
+    ("ragged-rules", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      rules:\n"
+     "        - [NA, SA, SA, MA, LA, NA, SA, SA]\n        - [NA, NA]\n"
+     "        - [NA, NA, NA, SA, MA, SA, NA, NA]\n        - [NA, NA, SA, SA, SA, SA, NA, NA]\n",
+     8, "planner.fuzzy.eta.rules[1]", "needs 8 cells"),
+    ("undefined-output-set", MINIMAL + "planner:\n  fuzzy:\n    k_v_rep:\n      rules:\n"
+     + "".join("        - [NA, NA, NA, NA, NA, NA, NA, NA]\n" for _ in range(3))
+     + "        - [NA, NA, NA, XX, NA, NA, NA, NA]\n"
+     + "".join("        - [NA, NA, NA, NA, NA, NA, NA, NA]\n" for _ in range(3)),
+     10, "planner.fuzzy.k_v_rep.rules[3][3]", "'XX' is not a set"),
+    ("robot-inside-obstacle", MINIMAL + "obstacles:\n  - position: [0.5, 0.2]\n", 1,
+     "robot.start", "inside obstacles[0]"),
+    ("goal-inside-body", MINIMAL + "obstacles:\n  - {position: [10, 10.2], radius: 1}\n", 2,
+     "goal.position", "inside the body of obstacles[0]"),
+    ("zero-dt", MINIMAL + "sim: {dt: 0}\n", 3, "sim.dt", "must be > 0"),
+    ("string-number", MINIMAL + "planner: {xi: fast}\n", 3, "planner.xi", "must be a number"),
+    ("bad-mf-kind", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
+     "        name: eta\n        universe: [1, 100]\n        sets:\n"
+     "          - {name: NA, mf: bell, mean: 1, sigma: 5}\n", 10,
+     "planner.fuzzy.eta.output.sets[0].mf", "unknown kind 'bell'"),
+    ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
+     3, "robot", "duplicate key"),
+    ("empty-file", "", 1, "", "empty"),
+    ("not-a-mapping", "- 1\n- 2\n", 1, "", "mapping"),
+    ("missing-goal", "robot: {start: [0, 0]}\n", 1, "goal", "required key is missing"),
+    ("unordered-schedule", MINIMAL + "obstacles:\n  - position: [5, 5]\n    velocity_schedule:\n"
+     "      - {t: 5, velocity: [0, 1]}\n      - {t: 2, velocity: [1, 0]}\n", 7,
+     "obstacles[0].velocity_schedule[1].t", "later than"),
+]
+
+
+@pytest.mark.parametrize(
+    ("case", "text", "line", "field", "fragment"), BAD, ids=[b[0] for b in BAD]
+)
+def test_bad_file_is_located(write_scenario, cli, case, text, line, field, fragment):
+    path = write_scenario(text, case)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    problems = info.value.problems
+    hit = [p for p in problems if fragment in p.message or fragment in p.format()]
+    assert hit, f"no problem mentions {fragment!r}: {problems}"
+    assert hit[0].line == line, hit[0]
+    assert hit[0].field == field
+    assert hit[0].path == str(path)
+    assert hit[0].format().startswith(f"{path}:{line}:")
+
+    result = cli("validate", path)
+    assert result.exit_code == 2
+    assert f"{path}:{line}:" in result.stdout
+    assert "Traceback" not in result.stdout + result.stderr
+
+
+def test_all_errors_reported_at_once(write_scenario):
+    path = write_scenario(
+        "robot: {start: [0, 0], radius: -1}\ngoal: {position: [1, 1], tolerance: 0}\n"
+        "obstacles:\n  - {position: [5, 5], influence: .inf}\n"
+    )
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    fields = [p.field for p in info.value.problems]
+    assert fields == ["robot.radius", "goal.tolerance", "obstacles[0].influence"]
+    # The contract's attributes carry the first problem.
+    assert (info.value.line, info.value.column, info.value.field) == (1, 32, "robot.radius")
+
+
+def test_scientific_notation_is_a_number(write_scenario):
+    scn = load_scenario(write_scenario(MINIMAL + "planner: {xi: 1e3, eta: 5e-2, k_v: 6E1}\n"))
+    assert (scn.planner.xi, scn.planner.eta, scn.planner.k_v) == (1000.0, 0.05, 60.0)
+
+
+def test_name_defaults_to_file_stem(write_scenario):
+    assert load_scenario(write_scenario(MINIMAL, "my_case")).name == "my_case"
+    assert load_scenario(write_scenario("name: other\n" + MINIMAL, "x")).name == "other"
+
+
+def test_goal_inside_influence_is_allowed(write_scenario):
+    scn = load_scenario(write_scenario(MINIMAL + "obstacles:\n  - {position: [11, 11]}\n"))
+    assert len(scn.obstacles) == 1
+
+
+def test_partial_fuzzy_override_keeps_the_paper_rest(write_scenario):
+    rows = "".join("        - [SA, SA, SA, SA, SA, SA, SA, SA]\n" for _ in range(4))
+    scn = load_scenario(write_scenario(MINIMAL + "planner:\n  fuzzy:\n    eta:\n      rules:\n"
+                                       + rows))
+    eta = scn.planner.fuzzy.eta
+    assert eta.rules[0] == ["SA"] * 8
+    assert [s.name for s in eta.inputs[0].sets] == ["ZD", "SD", "MD", "FD"]
+    assert scn.planner.fuzzy.k_v_rep.rules[0][0] == "LA"
+
+
+def test_paper_tables_and_aliases():
+    cfg = Scenario.model_validate(
+        {"robot": {"start": [0, 0]}, "goal": {"position": [1, 1]}}
+    ).planner.fuzzy
+    assert cfg.eta.rules[0] == ["NA", "SA", "SA", "MA", "LA", "NA", "SA", "SA"]  # Table 1, ZD
+    assert cfg.k_v_rep.rules[6] == ["NA", "NA", "NA", "MA", "LA", "MA", "NA", "NA"]  # Table 2
+    assert cfg.eta.output.index_of("BA") == cfg.eta.output.index_of("LA") == 3
+    assert cfg.eta.inputs[0].index_of("BD") == 3
+    theta = cfg.eta.inputs[1]
+    assert theta.period == pytest.approx(2 * 3.141592653589793)
+    assert [s.name for s in theta.sets][4] == "Z" and theta.sets[4].mean == 0.0
+
+
+def test_alias_accepted_in_rule_cells(write_scenario):
+    rows = "".join("        - [BA, SA, SA, SA, SA, SA, SA, SA]\n" for _ in range(4))
+    scn = load_scenario(write_scenario(MINIMAL + "planner:\n  fuzzy:\n    eta:\n      rules:\n"
+                                       + rows))
+    assert scn.planner.fuzzy.eta.rule_indices()[0][0] == 3
+
+
+def test_bundled_scenarios_validate(cli):
+    names = bundled_scenarios()
+    assert "fig4_goal_near_obstacle" in names
+    result = cli("validate", *map(str, names.values()))
+    assert result.exit_code == 0, result.stdout
+    result = cli("validate", "--json", *names)
+    data = json.loads(result.stdout)
+    assert data["valid"] is True and len(data["files"]) == len(names)
+
+
+def test_validate_json_reports_problems(write_scenario, cli):
+    path = write_scenario("robot: {start: [0, 0], radius: -1}\ngoal: {position: [1, 1]}\n")
+    result = cli("validate", "--json", path)
+    assert result.exit_code == 2
+    data = json.loads(result.stdout)
+    assert data["valid"] is False
+    err = data["files"][0]["errors"][0]
+    assert (err["line"], err["column"], err["field"]) == (1, 32, "robot.radius")
+
+
+def test_schema_is_json_and_lists_top_level_keys(cli):
+    result = cli("schema")
+    schema = json.loads(result.stdout)
+    assert {"robot", "goal", "obstacles", "planner", "sim", "expect"} <= set(schema["properties"])
+    assert schema["additionalProperties"] is False
+
+
+def test_console_script_gives_no_traceback(write_scenario):
+    path = write_scenario("robot: {start: [0, 0]\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "fuzzapf_cli.cli", "validate", str(path)],
+        capture_output=True, text=True, check=False,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert f"{path}:" in proc.stdout
+
+
+@pytest.mark.parametrize("command", ["run", "validate", "schema", "scenarios"])
+def test_help_explains_with_example(cli, command):
+    result = cli(command, "--help")
+    assert result.exit_code == 0
+    assert "Example" in result.stdout or "fuzzapf" in result.stdout
+
+
+def test_committed_schema_is_current():
+    """docs/scenario.schema.json is what `fuzzapf schema` prints (regenerate if this fails)."""
+    from pathlib import Path
+
+    committed = Path(__file__).resolve().parent.parent / "docs" / "scenario.schema.json"
+    assert json.loads(committed.read_text()) == Scenario.model_json_schema(), (
+        "run: fuzzapf schema -o docs/scenario.schema.json"
+    )
