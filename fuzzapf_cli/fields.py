@@ -1,0 +1,317 @@
+"""Force laws of the (dynamic fuzzy) artificial potential field method.
+
+Pure, vectorised numpy implementations of eqs (1)-(10) of the paper, in the corrected forms of
+``paper-notes.md``. Every function is unit-agnostic (the engine passes metres) and broadcasts
+over optional leading batch dimensions ``...``:
+
+* robot quantities (position ``x``, velocity ``v``, goal, goal velocity): ``(..., 2)``;
+* obstacle positions / velocities and per-obstacle force vectors: ``(..., k, 2)``;
+* per-obstacle scalars (``rho``, ``rho0``, ``eta``, ``k_v_rep``, radii): ``(..., k)`` or scalar;
+* per-robot scalars (``xi``, ``k_v``, ``robot_radius``, ``rho_g``): ``(...,)`` or scalar.
+
+Repulsive laws return one force vector per obstacle, ``(..., k, 2)``, so the engine can log each
+obstacle's contribution and sum over axis ``-2`` itself.
+
+Contact: ``rho`` (surface-to-surface distance) may be <= 0 when the discs overlap. Repulsive
+laws then evaluate at ``max(rho, rho_min)`` with ``rho_min = RHO_MIN_FRACTION * rho0`` by
+default, so forces stay finite but very large, pointing away from the obstacle; the engine
+reports the collision through :func:`in_contact`.
+"""
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Default contact floor as a fraction of the influence distance: relative, so the clamp means
+#: the same thing in any length unit.
+RHO_MIN_FRACTION: float = 1e-3
+
+VelocityMode = Literal["closing", "literal"]
+
+
+def _f(a: ArrayLike) -> FloatArray:
+    return np.asarray(a, dtype=np.float64)
+
+
+def _per_robot(a: ArrayLike) -> FloatArray:
+    """Append an axis so a scalar / ``(...,)`` array broadcasts against ``(..., 2)`` or
+    ``(..., k)``."""
+    return _f(a)[..., None]
+
+
+def _unit(d: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Norm and unit vector of ``d`` along the last axis; the unit vector of a zero vector is
+    zero (never NaN)."""
+    norm = np.hypot(d[..., 0], d[..., 1])
+    nz = norm > 0.0
+    safe = np.where(nz, norm, 1.0)
+    u = np.where(nz[..., None], d / safe[..., None], 0.0)
+    return norm, u
+
+
+def _floor(rho0: FloatArray, rho_min: ArrayLike | None) -> FloatArray:
+    floor = RHO_MIN_FRACTION * rho0 if rho_min is None else _f(rho_min)
+    if np.any(floor <= 0.0):
+        raise ValueError("rho_min must be > 0")
+    return floor
+
+
+def _repulsive_terms(
+    rho: ArrayLike, rho0: ArrayLike, rho_min: ArrayLike | None
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Shared pieces of eqs (2), (5): clamped ``rho``, the factor ``g = 1/rho - 1/rho0``
+    (zero outside the influence distance, never negative) and the contact floor."""
+    rho_a = _f(rho)
+    rho0_a = _f(rho0)
+    if np.any(rho0_a <= 0.0):
+        raise ValueError("rho0 must be > 0")
+    floor = _floor(rho0_a, rho_min)
+    rho_c = np.maximum(rho_a, floor)
+    # max(., 0) keeps repulsion from ever attracting if a caller picks rho_min >= rho0.
+    g = np.where(rho_a < rho0_a, np.maximum(1.0 / rho_c - 1.0 / rho0_a, 0.0), 0.0)
+    return rho_c, g, floor
+
+
+def _check_n(n: ArrayLike) -> FloatArray:
+    n_a = _f(n)
+    if np.any(n_a < 0.0):
+        raise ValueError("n must be >= 0 (the paper requires n > 0; n = 0 is classic APF)")
+    return n_a
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry
+# --------------------------------------------------------------------------------------------
+
+
+def obstacle_geometry(
+    x: ArrayLike,
+    obs_pos: ArrayLike,
+    obs_radius: ArrayLike = 0.0,
+    robot_radius: ArrayLike = 0.0,
+) -> tuple[FloatArray, FloatArray]:
+    """Distance ``rho(q)`` and its gradient ``dρ/dX`` for disc obstacles (eqs 2, 4-7).
+
+    ``rho = |x - c| - r_obs - r_robot``: the surface-to-surface distance between the robot disc
+    and the obstacle disc ("minimum distance ... to the robot pose"); it is <= 0 on contact.
+    ``n_hat = dρ/dX`` is the unit vector from the obstacle centre to the robot, i.e. the
+    direction "from the nearest obstacle point to the robot" of eq (6); it is the zero vector if
+    the robot sits exactly on the centre.
+
+    Shapes: ``x`` (..., 2), ``obs_pos`` (..., k, 2), ``obs_radius`` (..., k) or scalar,
+    ``robot_radius`` (...,) or scalar. Returns ``rho`` (..., k) and ``n_hat`` (..., k, 2).
+    """
+    d = _f(x)[..., None, :] - _f(obs_pos)
+    dist, n_hat = _unit(d)
+    rho = dist - _f(obs_radius) - _per_robot(robot_radius)
+    return rho, n_hat
+
+
+def goal_geometry(x: ArrayLike, goal: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Goal distance ``rho_g = |X - X_g|`` (..., ) and the unit vector from robot to goal
+    (..., 2), zero when the robot is on the goal."""
+    return _unit(_f(goal) - _f(x))
+
+
+def in_contact(rho: ArrayLike) -> BoolArray:
+    """True where the robot and obstacle discs touch or overlap (``rho <= 0``). The force laws
+    stay finite there (contact clamp); the engine uses this to report a collision."""
+    return _f(rho) <= 0.0
+
+
+def default_rho_min(rho0: ArrayLike) -> FloatArray:
+    """Contact floor used when ``rho_min`` is not given: ``RHO_MIN_FRACTION * rho0``."""
+    return RHO_MIN_FRACTION * _f(rho0)
+
+
+# --------------------------------------------------------------------------------------------
+# Attraction: eqs (1), (3), (9)
+# --------------------------------------------------------------------------------------------
+
+
+def attractive_potential(x: ArrayLike, goal: ArrayLike, xi: ArrayLike) -> FloatArray:
+    """Eq (1), corrected: ``U_att = ½ ξ ρ_g²`` with ``ρ_g = |X - X_g|``.
+
+    The printed trailing factor ρ0 is a typesetting error (paper-notes). ``xi``: scalar or
+    (...,). Returns (...,).
+    """
+    d = _f(x) - _f(goal)
+    return 0.5 * _f(xi) * np.sum(d * d, axis=-1)
+
+
+def attractive_force(x: ArrayLike, goal: ArrayLike, xi: ArrayLike) -> FloatArray:
+    """Eq (3), corrected: ``F_att = -∇U_att = -ξ (X - X_g)``.
+
+    Magnitude ``ξ ρ_g``, pointing from the robot to the goal; zero on the goal. The printed
+    ``-ξ ρ_g ρ0`` drops the direction and carries the stray ρ0. Returns (..., 2).
+    """
+    return -_per_robot(xi) * (_f(x) - _f(goal))
+
+
+def attractive_velocity_force(v: ArrayLike, v_goal: ArrayLike, k_v: ArrayLike) -> FloatArray:
+    """Velocity term of eq (9): ``K_v (v_g - v)`` (the stray trailing ρ0 is dropped).
+
+    Pulls the robot's velocity toward the target's, so a moving target is tracked rather than
+    chased. Not a gradient. ``k_v``: scalar or (...,). Returns (..., 2).
+    """
+    return _per_robot(k_v) * (_f(v_goal) - _f(v))
+
+
+# --------------------------------------------------------------------------------------------
+# Classic repulsion: eqs (2), (4)
+# --------------------------------------------------------------------------------------------
+
+
+def classic_repulsive_potential(
+    rho: ArrayLike,
+    rho0: ArrayLike,
+    eta: ArrayLike,
+    *,
+    rho_min: ArrayLike | None = None,
+) -> FloatArray:
+    """Eq (2), corrected to the potential it should be: ``U = ½ η (1/ρ - 1/ρ0)²`` for
+    ``ρ < ρ0``, else 0 (continuous, with zero slope, at ``ρ = ρ0``).
+
+    ``rho`` is the surface distance of :func:`obstacle_geometry`; it is clamped to
+    ``rho_min`` (default ``1e-3 ρ0``) so contact gives a large finite value. ``rho0``, ``eta``:
+    scalar or (..., k) (the fuzzy planner gives one η per obstacle). Returns (..., k).
+    """
+    _, g, _ = _repulsive_terms(rho, rho0, rho_min)
+    return 0.5 * _f(eta) * g * g
+
+
+def classic_repulsive_force(
+    rho: ArrayLike,
+    n_hat: ArrayLike,
+    rho0: ArrayLike,
+    eta: ArrayLike,
+    *,
+    rho_min: ArrayLike | None = None,
+) -> FloatArray:
+    """Eq (4), corrected: ``F = -∇U = η (1/ρ - 1/ρ0) (1/ρ²) n_hat`` for ``ρ < ρ0``, else 0.
+
+    The printed leading minus belongs to ``∇U``; the force itself points along
+    ``n_hat = ∂ρ/∂X``, away from the obstacle (it increases ρ). ``ρ`` is clamped to ``rho_min``
+    (default ``1e-3 ρ0``) on contact. Returns per-obstacle forces (..., k, 2).
+    """
+    rho_c, g, _ = _repulsive_terms(rho, rho0, rho_min)
+    mag = _f(eta) * g / (rho_c * rho_c)
+    return mag[..., None] * _f(n_hat)
+
+
+# --------------------------------------------------------------------------------------------
+# Improved repulsion: eqs (5)-(8)
+# --------------------------------------------------------------------------------------------
+
+
+def improved_repulsive_potential(
+    rho: ArrayLike,
+    rho0: ArrayLike,
+    eta: ArrayLike,
+    rho_g: ArrayLike,
+    n: ArrayLike,
+    *,
+    rho_min: ArrayLike | None = None,
+) -> FloatArray:
+    """Eq (5), corrected: ``U = ½ η (1/ρ - 1/ρ0)² ρ_g^n`` for ``ρ < ρ0``, else 0.
+
+    The printed ``(1/ρ - 1/ρ0)(1/ρ)`` is inconsistent with forces (7)-(8), whose primitive is
+    the squared form; ``(X - X_g)^n`` is read as ``|X - X_g|^n``. ``rho_g`` is one goal
+    distance per robot, shape (...,) or scalar; ``n >= 0`` (n = 0 is the classic potential).
+    Contact clamp as in :func:`classic_repulsive_potential`. Returns (..., k).
+    """
+    n_a = _check_n(n)
+    _, g, _ = _repulsive_terms(rho, rho0, rho_min)
+    return 0.5 * _f(eta) * g * g * _per_robot(rho_g) ** n_a
+
+
+def improved_repulsive_force(
+    rho: ArrayLike,
+    n_hat: ArrayLike,
+    rho0: ArrayLike,
+    eta: ArrayLike,
+    x: ArrayLike,
+    goal: ArrayLike,
+    n: ArrayLike,
+    *,
+    rho_min: ArrayLike | None = None,
+    rho_g_min: ArrayLike | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """Eqs (6)-(8), corrected: the two components of ``-∇U`` for the potential of eq (5).
+
+    * ``F_rep1 = η (1/ρ - 1/ρ0) (1/ρ²) ρ_g^n · n_hat`` (eq 7): away from the obstacle;
+    * ``F_rep2 = (n/2) η (1/ρ - 1/ρ0)² ρ_g^(n-1) · u_g`` (eq 8): ``u_g`` is the unit vector from
+      the robot to the goal, so this component pulls toward the goal.
+
+    Both are zero outside ρ0 and ``F_rep1 + F_rep2 = -∇U_improved``. ``rho_g = |x - goal|`` is
+    computed here from ``x`` (..., 2) and ``goal`` (..., 2).
+
+    At the goal (``ρ_g = 0``), for every ``n > 0``: ``F_rep1 = 0`` (factor ``ρ_g^n``) and
+    ``F_rep2 = 0``. For ``n > 1`` that is the limit. For ``n <= 1`` the limit does not exist
+    (n = 1: constant magnitude, undefined direction; n < 1: magnitude diverges); 0 is chosen
+    because the goal is the minimum of ``U`` along ρ_g, so 0 is in its subdifferential, and it
+    keeps the goal an equilibrium. For ``n < 1`` the factor ``ρ_g^(n-1)`` is evaluated at
+    ``max(ρ_g, rho_g_min)`` (default: the contact floor, ``1e-3 ρ0``) so ``F_rep2`` stays
+    finite right next to the goal. ``n = 0`` reduces to :func:`classic_repulsive_force` with
+    ``F_rep2 = 0``. Returns ``(f_rep1, f_rep2)``, each (..., k, 2).
+    """
+    n_a = _check_n(n)
+    rho_c, g, floor = _repulsive_terms(rho, rho0, rho_min)
+    eta_a = _f(eta)
+    rho_g, u_g = goal_geometry(x, goal)
+    rg = rho_g[..., None]
+    mag1 = eta_a * g / (rho_c * rho_c) * rg**n_a
+    g_floor = floor if rho_g_min is None else _f(rho_g_min)
+    # Floor the base only where the exponent is negative: avoids 0**negative = inf.
+    base = np.where(n_a < 1.0, np.maximum(rg, g_floor), rg)
+    mag2 = 0.5 * n_a * eta_a * g * g * base ** (n_a - 1.0)
+    f_rep1 = mag1[..., None] * _f(n_hat)
+    f_rep2 = mag2[..., None] * u_g[..., None, :]
+    return f_rep1, f_rep2
+
+
+# --------------------------------------------------------------------------------------------
+# Repulsive velocity term: eq (10)
+# --------------------------------------------------------------------------------------------
+
+
+def repulsive_velocity_force(
+    v: ArrayLike,
+    v_obs: ArrayLike,
+    n_hat: ArrayLike,
+    rho: ArrayLike,
+    rho0: ArrayLike,
+    k_v_rep: ArrayLike,
+    mode: VelocityMode = "closing",
+) -> FloatArray:
+    """The ``K'_v (v - v0)`` term of eq (10), per obstacle (..., k, 2).
+
+    ``v`` (..., 2) robot velocity, ``v_obs`` (..., k, 2) obstacle velocities, ``n_hat``
+    (..., k, 2) from :func:`obstacle_geometry`, ``rho`` (..., k), ``rho0`` and ``k_v_rep``
+    scalar or (..., k).
+
+    ``mode="closing"`` (default; after Ge & Cui 2002): with relative velocity
+    ``Δv = v - v0`` and closing speed ``c = max(0, -Δv · n_hat)``,
+    ``F = K'_v c n_hat`` for ``ρ < ρ0``, else 0. It acts only near the obstacle and only
+    while the robot closes in, and pushes away from the obstacle to cancel the relative
+    velocity component toward it; a receding or parallel-moving obstacle (e.g. one tracking
+    the target ahead of the robot) exerts no velocity force.
+
+    ``mode="literal"``: ``F = K'_v (v - v0)`` inside and outside ρ0, exactly as printed. Note
+    it acts on every obstacle at any distance and pushes the robot *along* its own relative
+    velocity (toward an approaching obstacle), i.e. it is not repulsive; kept for comparison.
+    """
+    dv = _f(v)[..., None, :] - _f(v_obs)
+    k = _f(k_v_rep)
+    if mode == "literal":
+        return k[..., None] * dv
+    if mode != "closing":
+        raise ValueError(f"unknown velocity mode {mode!r}; expected 'closing' or 'literal'")
+    n_hat_a = _f(n_hat)
+    closing = np.maximum(-np.sum(dv * n_hat_a, axis=-1), 0.0)
+    mag = np.where(_f(rho) < _f(rho0), k * closing, 0.0)
+    return mag[..., None] * n_hat_a
