@@ -315,3 +315,72 @@ def repulsive_velocity_force(
     closing = np.maximum(-np.sum(dv * n_hat_a, axis=-1), 0.0)
     mag = np.where(_f(rho) < _f(rho0), k * closing, 0.0)
     return mag[..., None] * n_hat_a
+
+
+# --------------------------------------------------------------------------------------------
+# Goal factor normalised by the influence distance (the project's default reading of eq 5)
+# --------------------------------------------------------------------------------------------
+
+
+def _goal_scale(rho_g: FloatArray, scale: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``s = min(ρ_g / L, 1)`` per obstacle (..., k) and whether it is below 1."""
+    ratio = _per_robot(rho_g) / scale
+    inside = ratio < 1.0
+    return np.where(inside, ratio, 1.0), inside
+
+
+def saturated_repulsive_potential(
+    rho: ArrayLike,
+    rho0: ArrayLike,
+    eta: ArrayLike,
+    rho_g: ArrayLike,
+    n: ArrayLike,
+    *,
+    rho_min: ArrayLike | None = None,
+) -> FloatArray:
+    """Eq (5) with the goal factor normalised and saturated: ``U = ½η(1/ρ − 1/ρ0)² s^n``,
+    ``s = min(ρ_g/ρ0, 1)``.
+
+    The printed factor ``ρ_g^n`` depends on the length unit and, far from the goal, multiplies
+    the repulsion by ``ρ_g^n`` (10–100× at the paper's distances), which traps the robot in
+    clutter. Normalising by the obstacle's own influence distance and saturating at 1 keeps the
+    classic law wherever the goal is outside that obstacle's influence and weakens it only as
+    the goal is approached inside it — the case the factor was introduced for. Continuous at
+    ``ρ_g = ρ0``; vanishes at the goal for n > 0. Returns (..., k).
+    """
+    n_a = _check_n(n)
+    _, g, _ = _repulsive_terms(rho, rho0, rho_min)
+    s, _ = _goal_scale(_f(rho_g), _f(rho0))
+    return 0.5 * _f(eta) * g * g * s**n_a
+
+
+def saturated_repulsive_force(
+    rho: ArrayLike,
+    n_hat: ArrayLike,
+    rho0: ArrayLike,
+    eta: ArrayLike,
+    x: ArrayLike,
+    goal: ArrayLike,
+    n: ArrayLike,
+    *,
+    rho_min: ArrayLike | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """``-∇`` of :func:`saturated_repulsive_potential`, split as eqs (7), (8):
+
+    * ``F_rep1 = η (1/ρ − 1/ρ0)(1/ρ²) s^n · n_hat`` (away from the obstacle);
+    * ``F_rep2 = (n/2) η (1/ρ − 1/ρ0)² s^(n−1) / ρ0 · u_g`` while ``ρ_g < ρ0`` (toward the
+      goal), else 0 (the factor is constant there).
+
+    For n < 1 the base of ``s^(n−1)`` is floored at ``1e-3`` (as in
+    :func:`improved_repulsive_force`). Returns ``(f_rep1, f_rep2)``, each (..., k, 2).
+    """
+    n_a = _check_n(n)
+    rho0_a = _f(rho0)
+    rho_c, g, _ = _repulsive_terms(rho, rho0_a, rho_min)
+    eta_a = _f(eta)
+    rho_g, u_g = goal_geometry(x, goal)
+    s, inside = _goal_scale(rho_g, rho0_a)
+    mag1 = eta_a * g / (rho_c * rho_c) * s**n_a
+    base = np.where(n_a < 1.0, np.maximum(s, RHO_MIN_FRACTION), s)
+    mag2 = np.where(inside, 0.5 * n_a * eta_a * g * g * base ** (n_a - 1.0) / rho0_a, 0.0)
+    return mag1[..., None] * _f(n_hat), mag2[..., None] * u_g[..., None, :]

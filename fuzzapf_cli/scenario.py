@@ -307,6 +307,15 @@ class Planner(_Model):
         _D["planner"]["velocity_repulsion"],
         description="Reading of eq (10)'s K'_v(v - v0) term; see docs/model.md.",
     )
+    length_unit: Positive = Field(
+        _D["planner"]["length_unit"],
+        description="Metres per length unit of the force laws (sets the balance of attraction "
+        "and repulsion; docs/model.md).",
+    )
+    goal_factor: Literal["saturated", "raw"] = Field(
+        _D["planner"]["goal_factor"],
+        description="Goal-distance factor of eq (5): min(rho_g/rho0, 1)^n or rho_g^n.",
+    )
     fuzzy: FuzzyConfig = Field(default_factory=_paper_fuzzy)
 
 

@@ -20,3 +20,4 @@ obstacles:
     influence: 5.0
 planner:
   kind: fuzzy
+expect: {traditional: stuck, improved: reached, fuzzy: reached}

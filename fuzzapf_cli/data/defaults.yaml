@@ -15,3 +15,5 @@ planner:
   k_v: 60.0                   # velocity gain in attraction (paper)
   k_v_rep: 20.0               # fixed velocity gain in repulsion (improved)
   velocity_repulsion: closing # reading of eq (10): closing | literal
+  length_unit: 0.25           # metres per force-law length unit (docs/model.md, "Scale")
+  goal_factor: saturated      # eq (5) goal factor: saturated min(rho_g/rho0, 1)^n | raw rho_g^n

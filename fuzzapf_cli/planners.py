@@ -1,0 +1,199 @@
+"""The three planners: traditional, improved and fuzzy APF, composed from the force laws.
+
+A planner maps the world as the robot sees it (`World`, lengths in metres) to the forces on
+the robot (`Forces`). Planners are registered by name (`@register("fuzzy")`); `make_planner`
+builds one from a scenario's `planner` section. All arrays broadcast over leading batch
+dimensions, so many episodes can be advanced in lockstep.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import fields
+from .fuzzy import Controller, controllers_from_config
+from .scenario import Planner as PlannerConfig
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class World:
+    """Robot, goal and obstacles at one instant, in force-law length units (and per second).
+
+    Shapes: x, v, goal, v_goal (..., 2); obs_pos, obs_vel (..., k, 2); obs_radius, rho0
+    (k,) or (..., k); robot_radius a scalar.
+    """
+
+    x: FloatArray
+    v: FloatArray
+    goal: FloatArray
+    v_goal: FloatArray
+    obs_pos: FloatArray
+    obs_vel: FloatArray
+    obs_radius: FloatArray
+    rho0: FloatArray
+    robot_radius: float
+
+
+@dataclass(frozen=True, slots=True)
+class Forces:
+    """Forces on the robot and the per-obstacle quantities behind them.
+
+    att (..., 2) includes the velocity term of eq (9); rep (..., k, 2) is each obstacle's
+    whole repulsion (eq 6 or 10); total = att + Σ rep. eta, k_v_rep: the gains used per
+    obstacle (fixed or fuzzy). d, theta, dv: the fuzzy inputs (docs/model.md, "Fuzzy
+    inputs"), computed for every planner so logs can be compared. rho: surface distance in
+    force-law length units.
+    """
+
+    att: FloatArray
+    rep: FloatArray
+    total: FloatArray
+    eta: FloatArray
+    k_v_rep: FloatArray
+    d: FloatArray
+    theta: FloatArray
+    dv: FloatArray
+    rho: FloatArray
+
+
+def heading(v: FloatArray, x: FloatArray, goal: FloatArray) -> FloatArray:
+    """Unit direction of motion (..., 2): along v, or toward the goal while v is zero."""
+    speed, u = fields.goal_geometry(np.zeros_like(v), v)
+    _, to_goal = fields.goal_geometry(x, goal)
+    return np.where((speed > 0.0)[..., None], u, to_goal)
+
+
+def fuzzy_inputs(
+    world: World, rho: FloatArray, h: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The controllers' inputs per obstacle (..., k): d, θ and ΔV.
+
+    - d = ρ, the surface-to-surface distance in metres (universe (0, 2) m); `rho` is passed
+      in metres.
+    - θ = signed angle from the robot's heading to the direction robot → obstacle centre,
+      in (−π, π]; 0 means dead ahead, positive to the left (counter-clockwise).
+    - ΔV = (v − v0)·ĥ / (|v| + |v0|): the relative velocity along the robot's heading,
+      normalised into [−1, 1]. Positive: the robot gains on what lies ahead; negative:
+      what lies behind gains on the robot. (Table 2 fires its large gains for PBV ahead
+      (θ ≈ 0) and NBV behind (θ ≈ ±π): exactly the closing cases under this reading.)
+    """
+    rel = world.obs_pos - world.x[..., None, :]
+    hx, hy = h[..., 0:1], h[..., 1:2]
+    theta = np.arctan2(hx * rel[..., 1] - hy * rel[..., 0], hx * rel[..., 0] + hy * rel[..., 1])
+    dvel = world.v[..., None, :] - world.obs_vel
+    along = dvel[..., 0] * hx + dvel[..., 1] * hy
+    norm = np.hypot(world.v[..., 0:1], world.v[..., 1:2]) + np.hypot(
+        world.obs_vel[..., 0], world.obs_vel[..., 1]
+    )
+    # clip: rounding can put |ΔV| a hair above 1 when the velocities are parallel
+    dv = np.clip(np.where(norm > 0.0, along / np.where(norm > 0.0, norm, 1.0), 0.0), -1.0, 1.0)
+    return rho, theta, dv
+
+
+class BasePlanner:
+    """Common parts: gains from the scenario, the attraction of eq (3) or (9)."""
+
+    name = "base"
+    uses_velocity = False
+
+    def __init__(self, cfg: PlannerConfig) -> None:
+        self.cfg = cfg
+
+    def attraction(self, w: World) -> FloatArray:
+        f = fields.attractive_force(w.x, w.goal, self.cfg.xi)
+        if self.uses_velocity:
+            f = f + fields.attractive_velocity_force(w.v, w.v_goal, self.cfg.k_v)
+        return f
+
+    def gains(
+        self, d: FloatArray, theta: FloatArray, dv: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """η and K'_v per obstacle: fixed for the traditional and improved planners."""
+        return np.full_like(d, self.cfg.eta), np.full_like(d, self.cfg.k_v_rep)
+
+    def repulsion(
+        self, w: World, rho: FloatArray, n_hat: FloatArray, eta: FloatArray, k_v_rep: FloatArray
+    ) -> FloatArray:
+        raise NotImplementedError
+
+    def forces(self, w: World) -> Forces:
+        rho, n_hat = fields.obstacle_geometry(w.x, w.obs_pos, w.obs_radius, w.robot_radius)
+        h = heading(w.v, w.x, w.goal)
+        d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
+        eta, k_v_rep = self.gains(d, theta, dv)
+        att = self.attraction(w)
+        rep = self.repulsion(w, rho, n_hat, eta, k_v_rep)
+        total = att + rep.sum(axis=-2)
+        return Forces(att, rep, total, eta, k_v_rep, d, theta, dv, rho)
+
+
+_REGISTRY: dict[str, type[BasePlanner]] = {}
+
+
+def register(name: str) -> Callable[[type[BasePlanner]], type[BasePlanner]]:
+    """Class decorator: make a planner available by name (`--planner NAME`)."""
+
+    def deco(cls: type[BasePlanner]) -> type[BasePlanner]:
+        cls.name = name
+        _REGISTRY[name] = cls
+        return cls
+
+    return deco
+
+
+@register("traditional")
+class TraditionalPlanner(BasePlanner):
+    """Khatib's APF: F = −ξ(X − X_g) + Σ η(1/ρ − 1/ρ0)(1/ρ²)∂ρ/∂X (eqs 3, 4), fixed ξ, η."""
+
+    def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
+        return np.full_like(d, self.cfg.eta), np.zeros_like(d)
+
+    def repulsion(self, w, rho, n_hat, eta, k_v_rep):  # type: ignore[no-untyped-def]
+        return fields.classic_repulsive_force(rho, n_hat, w.rho0, eta)
+
+
+@register("improved")
+class ImprovedPlanner(BasePlanner):
+    """Goal-factor repulsion (eqs 6–8) plus the velocity terms of eqs (9), (10), fixed gains."""
+
+    uses_velocity = True
+
+    def repulsion(self, w, rho, n_hat, eta, k_v_rep):  # type: ignore[no-untyped-def]
+        law = (fields.saturated_repulsive_force if self.cfg.goal_factor == "saturated"
+               else fields.improved_repulsive_force)
+        rep1, rep2 = law(rho, n_hat, w.rho0, eta, w.x, w.goal, self.cfg.n)
+        repv = fields.repulsive_velocity_force(w.v, w.obs_vel, n_hat, rho, w.rho0, k_v_rep,
+                                               mode=self.cfg.velocity_repulsion)
+        return rep1 + rep2 + repv
+
+
+@register("fuzzy")
+class FuzzyPlanner(ImprovedPlanner):
+    """The improved planner with η from controller 1 (d, θ) and K'_v from controller 2 (ΔV, θ),
+    evaluated per obstacle at every step (section 3.2)."""
+
+    def __init__(self, cfg: PlannerConfig) -> None:
+        super().__init__(cfg)
+        ctl: dict[str, Controller] = controllers_from_config(cfg.fuzzy)
+        self.eta_ctl, self.k_v_ctl = ctl["eta"], ctl["k_v_rep"]
+
+    def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
+        return self.eta_ctl.evaluate(d, theta), self.k_v_ctl.evaluate(dv, theta)
+
+
+def planner_names() -> tuple[str, ...]:
+    return tuple(_REGISTRY)
+
+
+def make_planner(cfg: PlannerConfig, kind: str | None = None) -> BasePlanner:
+    """The planner called `kind` (default: the config's `kind`) with the config's gains."""
+    name = kind or cfg.kind
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown planner {name!r}; known: {', '.join(_REGISTRY)}")
+    return _REGISTRY[name](cfg)

@@ -1,0 +1,214 @@
+"""Engine and planners: paper outcomes, force balance, kinematics, detectors, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fuzzapf_cli import fields
+from fuzzapf_cli.engine import cruise_speed, simulate
+from fuzzapf_cli.planners import planner_names
+from fuzzapf_cli.randomized import KINDS, random_scenario
+from fuzzapf_cli.scenario import Scenario, bundled_scenarios, load_scenario
+
+BUNDLED = {name: load_scenario(path) for name, path in bundled_scenarios().items()}
+CASES = [
+    (name, planner, outcome)
+    for name, scn in BUNDLED.items()
+    for planner, outcome in scn.expect.model_dump().items()
+    if outcome is not None
+]
+
+
+def _scn(**over: object) -> Scenario:
+    data: dict = {"robot": {"start": [0, 0], "velocity": [0.5, 0]},
+                  "goal": {"position": [20, 0]}, "sim": {"max_steps": 400}}
+    data.update(over)
+    return Scenario.model_validate(data)
+
+
+@pytest.mark.parametrize(("name", "planner", "outcome"), CASES,
+                         ids=[f"{n}-{p}" for n, p, _ in CASES])
+def test_bundled_scenario_outcome_matches_expect(name, planner, outcome):
+    run = simulate(BUNDLED[name], planner)
+    assert run.metrics.outcome == outcome, run.metrics.reason
+
+
+def test_every_bundled_scenario_states_all_planners():
+    for name, scn in BUNDLED.items():
+        assert all(v is not None for v in scn.expect.model_dump().values()), name
+
+
+def test_paper_fig4_traditional_fails_fuzzy_reaches():
+    scn = BUNDLED["fig4_goal_near_obstacle"]
+    trad, fuzzy = simulate(scn, "traditional"), simulate(scn, "fuzzy")
+    assert trad.metrics.outcome == "stuck" and trad.metrics.oscillations > 10
+    assert fuzzy.metrics.outcome == "reached" and fuzzy.metrics.collisions == 0
+    goal = np.array(scn.goal.position)
+    assert np.linalg.norm(fuzzy.record.robot[-1] - goal) <= scn.goal.tolerance
+
+
+@pytest.mark.parametrize("planner", ["traditional", "improved", "fuzzy"])
+def test_force_balance_every_step(planner):
+    rec = simulate(BUNDLED["fig6_moving"], planner).record
+    np.testing.assert_allclose(rec.f_total, rec.f_att + rec.f_rep.sum(axis=1), rtol=1e-12,
+                               atol=1e-9)
+    assert np.isfinite(rec.f_total).all()
+
+
+def test_first_step_forces_match_hand_computation():
+    """Traditional planner at t=0: attraction −ξ(X − X_g) and classic repulsion, by hand."""
+    scn = _scn(obstacles=[{"position": [1.6, 0.0], "radius": 0.5, "influence": 5.0}],
+               planner={"kind": "traditional", "xi": 100, "eta": 50, "length_unit": 0.25})
+    rec = simulate(scn, "traditional").record
+    ell = 0.1 / 0.25  # scenario units -> force-law units
+    # attraction: xi * 20 units * ell = 100 * 8 = 800 along +x
+    np.testing.assert_allclose(rec.f_att[0], [800.0, 0.0])
+    rho = (1.6 - 0.5 - 0.5) * ell  # 0.24
+    rho0 = 5.0 * ell  # 2.0
+    mag = 50 * (1 / rho - 1 / rho0) / rho**2
+    np.testing.assert_allclose(rec.f_rep[0, 0], [-mag, 0.0])
+    np.testing.assert_allclose(rec.clearance[0, 0], 0.6)
+
+
+def test_runs_are_deterministic():
+    a = simulate(BUNDLED["fig6_moving"], "fuzzy").record.arrays()
+    b = simulate(BUNDLED["fig6_moving"], "fuzzy").record.arrays()
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+
+
+def test_constant_speed_along_the_resultant():
+    scn = _scn(robot={"start": [0, 0], "velocity": [0.3, 0.4]})
+    run = simulate(scn, "fuzzy")
+    step = np.linalg.norm(np.diff(run.record.robot, axis=0), axis=1)
+    np.testing.assert_allclose(step, 0.5)  # |velocity| = 0.5 units/s, dt = 1
+    assert run.metrics.outcome == "reached"
+    assert run.metrics.time_to_goal == run.metrics.sim_time
+
+
+def test_max_speed_caps_and_max_accel_limits_turning():
+    scn = _scn(robot={"start": [0, 0], "velocity": [0, 2.0], "max_speed": 1.0,
+                      "max_accel": 0.2})
+    assert cruise_speed(scn) == 1.0
+    rec = simulate(scn, "traditional").record
+    dv = np.linalg.norm(np.diff(rec.robot_vel, axis=0), axis=1)
+    assert dv.max() <= 0.2 + 1e-12
+    assert np.linalg.norm(rec.robot_vel, axis=1)[1:].max() <= 1.0 + 1e-12
+
+
+def test_velocity_schedule_moves_obstacle_piecewise():
+    scn = _scn(obstacles=[{"position": [10, 30], "velocity": [0, 1],
+                           "velocity_schedule": [{"t": 3, "velocity": [1, 0]},
+                                                 {"t": 5, "velocity": [0, 0]}]}])
+    rec = simulate(scn, "traditional").record
+    np.testing.assert_allclose(rec.obstacles[:8, 0], [[10, 30], [10, 31], [10, 32], [10, 33],
+                                                      [11, 33], [12, 33], [12, 33], [12, 33]])
+
+
+def test_moving_target_is_tracked():
+    scn = _scn(goal={"position": [20, 0], "velocity": [0, 0.2]})
+    run = simulate(scn, "fuzzy")
+    assert run.metrics.outcome == "reached"
+    np.testing.assert_allclose(run.record.goal[-1], [20, 0.2 * run.metrics.sim_time])
+
+
+def test_symmetric_local_minimum_is_detected_as_stuck():
+    """An obstacle dead on the line to the goal: forces cancel, the detector says stuck."""
+    scn = _scn(obstacles=[{"position": [10, 0], "radius": 1.0}],
+               planner={"kind": "traditional"}, sim={"max_steps": 2000})
+    m = simulate(scn, "traditional").metrics
+    assert m.outcome == "stuck"
+    assert m.steps < 2000 and ("progress" in m.reason or "cancel" in m.reason)
+    assert m.oscillations > 0
+
+
+def test_collision_ends_the_run():
+    scn = _scn(robot={"start": [0, 0], "velocity": [0.5, 0], "max_accel": 0.01},
+               obstacles=[{"position": [12, 0.2], "velocity": [-1.5, 0], "influence": 1.0}])
+    m = simulate(scn, "traditional").metrics
+    assert m.outcome == "collision" and m.collisions == 1
+    assert m.min_clearance <= 0
+
+
+def test_metrics_are_consistent_with_the_record():
+    run = simulate(BUNDLED["fig5_narrow_channel"], "fuzzy")
+    rec, m = run.record, run.metrics
+    assert m.steps == len(rec) - 1
+    assert math.isclose(m.sim_time, rec.t[-1])
+    seg = np.diff(rec.robot, axis=0)
+    assert math.isclose(m.path_length, np.linalg.norm(seg, axis=1).sum())
+    assert math.isclose(m.min_clearance, rec.clearance.min())
+    assert m.heading_smoothness >= 0 and m.mean_force > 0
+
+
+def test_fuzzy_gains_vary_and_stay_in_universe():
+    rec = simulate(BUNDLED["fig5_narrow_channel"], "fuzzy").record
+    assert rec.eta.min() >= 1 and rec.eta.max() <= 100
+    assert rec.eta.std() > 1  # adapted per obstacle and step, not constant
+    assert np.all(np.abs(rec.theta) <= math.pi) and np.all(np.abs(rec.dv) <= 1)
+
+
+def test_fuzzy_d_input_is_surface_distance_in_metres():
+    rec = simulate(BUNDLED["fig4_goal_near_obstacle"], "fuzzy").record
+    np.testing.assert_allclose(rec.d, rec.clearance * 0.1)
+
+
+def test_planner_registry_has_the_three():
+    assert set(planner_names()) >= {"traditional", "improved", "fuzzy"}
+
+
+def test_saturated_goal_factor_is_classic_far_from_goal():
+    x, goal = np.array([0.0, 0.0]), np.array([10.0, 0.0])
+    rho, n_hat = np.array([0.5]), np.array([[-1.0, 0.0]])
+    r1, r2 = fields.saturated_repulsive_force(rho, n_hat, 2.0, 50.0, x, goal, 2.0)
+    np.testing.assert_allclose(r1, fields.classic_repulsive_force(rho, n_hat, 2.0, 50.0))
+    np.testing.assert_allclose(r2, 0.0)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_saturated_law_is_negative_gradient(seed):
+    rng = np.random.default_rng(seed)
+    goal, obs = np.array([0.3, 0.2]), np.array([[0.9, 0.1]])
+    for _ in range(20):
+        x = goal + rng.uniform(-0.6, 0.6, 2)
+        rho, n_hat = fields.obstacle_geometry(x, obs, 0.1, 0.05)
+        if not 0.05 < rho[0] < 0.9:
+            continue
+
+        def u(p):
+            r, _ = fields.obstacle_geometry(p, obs, 0.1, 0.05)
+            return fields.saturated_repulsive_potential(r, 1.0, 7.0, np.linalg.norm(p - goal),
+                                                        2.0)[0]
+
+        h = 1e-6
+        grad = np.array([(u(x + e) - u(x - e)) / (2 * h) for e in np.eye(2) * h])
+        f1, f2 = fields.saturated_repulsive_force(rho, n_hat, 1.0, 7.0, x, goal, 2.0)
+        np.testing.assert_allclose((f1 + f2)[0], -grad, rtol=1e-5, atol=1e-6)
+
+
+SEEDS = range(5)
+
+
+def _clean_success_rate(planner: str) -> float:
+    ok = 0
+    for kind in KINDS:
+        for seed in SEEDS:
+            m = simulate(random_scenario(kind, seed), planner).metrics
+            ok += m.outcome == "reached" and m.collisions == 0
+    return ok / (len(KINDS) * len(SEEDS))
+
+
+def test_random_scenarios_fuzzy_clean_success_rate():
+    """Default gains on unseen cases of the paper's kinds (seeded): most are solved cleanly."""
+    rate = _clean_success_rate("fuzzy")
+    assert rate >= 0.85, f"fuzzy clean-success rate {rate:.0%}"
+
+
+def test_random_scenarios_are_reproducible_and_valid():
+    for kind in KINDS:
+        a, b = random_scenario(kind, 7), random_scenario(kind, 7)
+        assert a == b
+        assert a != random_scenario(kind, 8)

@@ -1,0 +1,465 @@
+"""Tests of the Mamdani controllers of section 3.2 (Tables 1 and 2), `fuzzapf_cli.fuzzy`."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fuzzapf_cli.fuzzy import Controller, controllers_from_config, paper_controllers
+from fuzzapf_cli.scenario import ControllerSpec, FuzzyConfig
+
+TWO_PI = 2.0 * math.pi
+
+# Tables 1 and 2 as printed in the paper (rows: d / ΔV sets, columns: θ NH..PB), kept here
+# independently of data/paper_fuzzy.yaml so a mistyped default table fails the tests.
+TABLE_1 = [
+    "NA SA SA MA LA NA SA SA",
+    "NA NA NA SA LA MA SA NA",
+    "NA NA NA SA MA SA NA NA",
+    "NA NA SA SA SA SA NA NA",
+]
+TABLE_2 = [
+    "LA MA SA NA NA NA SA MA",
+    "MA SA NA NA NA NA SA SA",
+    "SA NA NA NA NA NA NA NA",
+    "NA NA NA NA NA NA NA NA",
+    "NA NA NA SA SA SA NA NA",
+    "NA NA NA SA MA SA NA NA",
+    "NA NA NA MA LA MA NA NA",
+]
+TABLES = {"eta": [r.split() for r in TABLE_1], "k_v_rep": [r.split() for r in TABLE_2]}
+THETA_CENTRES = [-math.pi, -3 * math.pi / 4, -math.pi / 2, -math.pi / 4, 0.0,
+                 math.pi / 4, math.pi / 2, 3 * math.pi / 4]
+
+settings.register_profile("fuzzy", deadline=None, max_examples=60)
+settings.load_profile("fuzzy")
+
+
+#: Shared by the hypothesis tests (controllers are read-only after construction).
+PAPER = paper_controllers()
+
+
+@pytest.fixture(scope="module")
+def ctls() -> dict[str, Controller]:
+    return paper_controllers()
+
+
+def _centres(spec: ControllerSpec, k: int) -> list[float]:
+    return [s.mean for s in spec.inputs[k].sets]  # type: ignore[union-attr]
+
+
+def _pure_centroids(spec: ControllerSpec) -> np.ndarray:
+    """Centroid of each output set alone on the universe: what one fully firing rule gives.
+
+    NA and LA sit on the universe ends, so theirs are pulled inward (≈ 12.2 and ≈ 88.8);
+    classifying a crisp output by the nearest of these is the region criterion used below.
+    """
+    lo, hi = spec.output.universe
+    y = np.linspace(lo, hi, 200_001)
+    out = []
+    for s in spec.output.sets:
+        mu = np.exp(-0.5 * ((y - s.mean) / s.sigma) ** 2)  # type: ignore[union-attr]
+        out.append(np.trapezoid(y * mu, y) / np.trapezoid(mu, y))
+    return np.array(out)
+
+
+def _classify(spec: ControllerSpec, y: np.ndarray | float) -> np.ndarray:
+    """Output-set name whose pure centroid is nearest to each crisp output."""
+    names = np.array([s.name for s in spec.output.sets])
+    c = _pure_centroids(spec)
+    return names[np.argmin(np.abs(np.asarray(y)[..., None] - c), axis=-1)]
+
+
+# --------------------------------------------------------------------------- the tables
+
+
+def test_paper_controllers_keys_and_inputs(ctls: dict[str, Controller]) -> None:
+    assert set(ctls) == {"eta", "k_v_rep"}
+    assert ctls["eta"].input_names == ("d", "theta")
+    assert ctls["k_v_rep"].input_names == ("dv", "theta")
+    for c in ctls.values():
+        assert c.spec.output.universe == (1.0, 100.0)
+        assert [s.name for s in c.spec.inputs[1].sets] == [
+            "NH", "NB", "NM", "NS", "Z", "PS", "PM", "PB"]
+        assert np.allclose(_centres(c.spec, 1), THETA_CENTRES)
+    assert [s.name for s in ctls["eta"].spec.inputs[0].sets] == ["ZD", "SD", "MD", "FD"]
+    assert [s.name for s in ctls["k_v_rep"].spec.inputs[0].sets] == [
+        "NBV", "NMV", "NSV", "ZV", "PSV", "PMV", "PBV"]
+
+
+@pytest.mark.parametrize("key", ["eta", "k_v_rep"])
+def test_default_tables_are_the_papers(ctls: dict[str, Controller], key: str) -> None:
+    assert ctls[key].to_dict()["rules"] == TABLES[key]
+
+
+@pytest.mark.parametrize("key", ["eta", "k_v_rep"])
+def test_every_rule_cell(ctls: dict[str, Controller], key: str) -> None:
+    """At the centre pair of each cell's input sets, the crisp output lies in the region of
+    the cell's output set (nearest pure centroid). Crisp outputs span only ≈ 12–79 because
+    neighbours bleed in, so the raw argmax of output memberships would misfile LA as MA."""
+    c = ctls[key]
+    x1, x2 = np.meshgrid(_centres(c.spec, 0), _centres(c.spec, 1), indexing="ij")
+    got = _classify(c.spec, c.evaluate(x1, x2))
+    assert got.tolist() == TABLES[key]
+
+
+@pytest.mark.parametrize("key", ["eta", "k_v_rep"])
+def test_cell_criterion_catches_any_changed_cell(ctls: dict[str, Controller], key: str) -> None:
+    """The per-cell criterion is strict: relabelling any one cell (as a swap of two cells or
+    a typo would) moves that cell's output into the new label's region."""
+    base = ctls[key].spec
+    labels = [s.name for s in base.output.sets]
+    c1, c2 = _centres(base, 0), _centres(base, 1)
+    for i, row in enumerate(TABLES[key]):
+        for j, old in enumerate(row):
+            for new in labels:
+                if new == old:
+                    continue
+                rules = [list(r) for r in TABLES[key]]
+                rules[i][j] = new
+                mutated = Controller.from_spec(base.model_copy(update={"rules": rules}), 1001)
+                got = _classify(base, mutated.evaluate(c1[i], c2[j]))
+                assert got == new, (i, j, old, new)
+
+
+def test_rows_are_input_1_and_columns_input_2() -> None:
+    """A transposed reading of the table (rules[j][i]) would fail: square, asymmetric table."""
+    var = {"universe": [0.0, 2.0], "sets": [
+        {"name": n, "mf": "gauss", "mean": float(m), "sigma": 0.4} for m, n in enumerate("LMH")]}
+    spec = ControllerSpec.model_validate({
+        "inputs": [{**var, "name": "a"}, {**var, "name": "b"}],
+        "output": {"name": "out", "universe": [0.0, 1.0], "sets": [
+            {"name": "lo", "mf": "gauss", "mean": 0.0, "sigma": 0.2},
+            {"name": "hi", "mf": "gauss", "mean": 1.0, "sigma": 0.2}]},
+        "rules": [["lo", "lo", "hi"], ["lo", "lo", "lo"], ["lo", "lo", "lo"]],
+    })
+    c = Controller.from_spec(spec, 501)
+    assert c.evaluate(0.0, 2.0) > 0.6  # row L (a = 0), column H (b = 2): hi
+    assert c.evaluate(2.0, 0.0) < 0.4  # the transposed cell: lo
+    # and on the paper's Table 2: row PBV column Z is LA, column PBV does not exist; the
+    # cell (NBV, NH) is LA while (PBV, NH) is NA
+    k = paper_controllers()["k_v_rep"]
+    assert _classify(k.spec, k.evaluate([1.0, -1.0, -1.0, 1.0], [0.0, math.pi, 0.0, math.pi])
+                     ).tolist() == ["LA", "LA", "NA", "NA"]
+
+
+def test_aliases_bd_and_ba_accepted() -> None:
+    rules = [list(r) for r in TABLES["eta"]]
+    rules[0][4] = "BA"
+    cfg = FuzzyConfig.model_validate({"eta": {"rules": rules}})
+    c = controllers_from_config(cfg)["eta"]
+    assert c.to_dict()["rules"] == TABLES["eta"]  # canonical names
+    assert c.evaluate(0.0, 0.0) == pytest.approx(paper_controllers()["eta"].evaluate(0.0, 0.0))
+
+
+# --------------------------------------------------------------------------- properties
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@given(st.sampled_from(["eta", "k_v_rep"]), finite.filter(lambda v: abs(v) < 1e6),
+       finite.filter(lambda v: abs(v) < 1e6))
+def test_output_inside_universe(key: str, x1: float, x2: float) -> None:
+    c = PAPER[key]
+    out = c.evaluate(x1, x2)
+    assert 1.0 <= out <= 100.0
+    # with these tables the outputs stay within the pure centroids of NA and LA
+    lo, hi = _pure_centroids(c.spec)[[0, -1]]
+    assert lo - 1e-3 <= out <= hi
+
+
+@given(st.sampled_from(["eta", "k_v_rep"]), st.floats(-1.5, 2.5),
+       st.floats(-math.pi, math.pi), st.integers(-3, 3))
+def test_theta_periodic(key: str, x1: float, theta: float, turns: int) -> None:
+    c = PAPER[key]
+    assert c.evaluate(x1, theta + turns * TWO_PI) == pytest.approx(
+        c.evaluate(x1, theta), abs=1e-9)
+
+
+@pytest.mark.parametrize("key", ["eta", "k_v_rep"])
+def test_nh_at_minus_and_plus_pi_agree(ctls: dict[str, Controller], key: str) -> None:
+    c = ctls[key]
+    x1 = np.linspace(*c.spec.inputs[0].universe, 101)
+    np.testing.assert_allclose(c.evaluate(x1, -math.pi), c.evaluate(x1, math.pi), atol=1e-12)
+    mu = c.membership(1, [-math.pi, math.pi])
+    np.testing.assert_allclose(mu[0], mu[1], atol=1e-15)
+    assert mu[0, 0] == pytest.approx(1.0)  # NH peaks at both ends
+
+
+@given(st.sampled_from(["eta", "k_v_rep"]), st.floats(-50, 50), st.floats(-7, 7))
+def test_clipping_outside_universe(key: str, x1: float, theta: float) -> None:
+    c = PAPER[key]
+    lo, hi = c.spec.inputs[0].universe
+    assert c.evaluate(x1, theta) == c.evaluate(min(max(x1, lo), hi), theta)
+
+
+def test_zv_row_all_na(ctls: dict[str, Controller]) -> None:
+    """Table 2 row ZV is all NA: at ΔV = 0, for every θ, NA is the strongest set by far and
+    the crisp output is in the NA region. (Not the global minimum 12.18: the SA cells of rows
+    PSV/NSV fire at 0.0625 there and lift it to 13.8–20.2.)"""
+    c = ctls["k_v_rep"]
+    theta = np.linspace(-math.pi, math.pi, 721)
+    s = c.output_strengths(0.0, theta)
+    assert np.all(s[:, 0] >= 0.5) and np.all(s[:, 1:] <= 0.0625 + 1e-12)
+    out = c.evaluate(np.zeros_like(theta), theta)
+    assert set(_classify(c.spec, out)) == {"NA"}
+    assert out.max() < 0.5 * sum(_pure_centroids(c.spec)[:2])
+
+
+def test_monotonic_where_tables_are(ctls: dict[str, Controller]) -> None:
+    """Where a table column changes strictly, the output follows monotonically.
+
+    Table 1 column Z, d from ZD to FD: LA LA MA SA. Table 2 column Z, ΔV from ZV to PBV:
+    NA SA MA LA; column NH, ΔV from NBV to ZV: LA MA SA NA. Between two cells with the same
+    label (ZD, SD → LA, LA) each fires only 0.5 at the midpoint and the output dips (to ≈ 74.4),
+    so there the check is only at the set centres.
+    """
+    eta, kv = ctls["eta"], ctls["k_v_rep"]
+    centres = eta.evaluate(np.array(_centres(eta.spec, 0)), 0.0)
+    assert np.all(np.diff(centres) <= 1e-9)
+    d = np.linspace(2 / 3, 2.0, 801)
+    assert np.all(np.diff(eta.evaluate(d, 0.0)) <= 1e-9)
+    dv = np.linspace(0.0, 1.0, 801)
+    assert np.all(np.diff(kv.evaluate(dv, 0.0)) >= -1e-9)
+    dv = np.linspace(-1.0, 0.0, 801)
+    assert np.all(np.diff(kv.evaluate(dv, math.pi)) <= 1e-9)
+
+
+# --------------------------------------------------------------------------- array handling
+
+
+@pytest.mark.parametrize("shape", [(), (1,), (7,), (3, 4), (2, 0), (2, 1, 3)])
+def test_shapes_preserved(ctls: dict[str, Controller], shape: tuple[int, ...]) -> None:
+    rng = np.random.default_rng(len(shape))
+    a, b = rng.uniform(0, 2, shape), rng.uniform(-4, 4, shape)
+    out = ctls["eta"].evaluate(a, b)
+    assert np.shape(out) == shape
+    if shape == ():
+        assert isinstance(out, float)
+    flat = [ctls["eta"].evaluate(x, y) for x, y in zip(a.ravel(), b.ravel(), strict=True)]
+    np.testing.assert_allclose(np.ravel(out), flat, rtol=0, atol=1e-9)
+
+
+def test_large_batch_matches_single_points(ctls: dict[str, Controller]) -> None:
+    """Chunked batches (several chunks, layer-cake aggregation) agree with single-point calls
+    (dense aggregation), including across chunk boundaries."""
+    rng = np.random.default_rng(3)
+    a, b = rng.uniform(-1.2, 1.2, 9000), rng.uniform(-4, 4, 9000)
+    out = ctls["k_v_rep"].evaluate(a, b)
+    idx = np.r_[0:3, 4094:4099, 8190:8194, 8997:9000, rng.integers(0, 9000, 30)]
+    single = [ctls["k_v_rep"].evaluate(a[i], b[i]) for i in idx]
+    np.testing.assert_allclose(out[idx], single, rtol=0, atol=1e-9)
+
+
+def test_broadcast_and_nan(ctls: dict[str, Controller]) -> None:
+    c = ctls["eta"]
+    d = np.linspace(0, 2, 5)
+    np.testing.assert_allclose(c.evaluate(d, 0.3), c.evaluate(d, np.full(5, 0.3)))
+    assert math.isnan(c.evaluate(math.nan, 0.0))
+    assert np.isnan(c.evaluate(np.full(9, math.nan), np.zeros(9))).all()
+
+
+# --------------------------------------------------------------------------- centroid
+
+
+@pytest.mark.parametrize("key", ["eta", "k_v_rep"])
+def test_trapezoidal_centroid_close_to_exact(ctls: dict[str, Controller], key: str) -> None:
+    """At N = 1001 the trapezoidal centroid is within 1e-4 of the exact one (here the same rule
+    at N = 200,001, itself within ~1e-9); the plain sum Σyμ/Σμ is off by up to ~0.045."""
+    c = ctls[key]
+    rng = np.random.default_rng(5)
+    x1 = rng.uniform(*c.spec.inputs[0].universe, 60)
+    x2 = rng.uniform(-math.pi, math.pi, 60)
+    exact = Controller.from_spec(c.spec, 200_001).evaluate(x1, x2)
+    assert np.abs(c.evaluate(x1, x2) - exact).max() < 1e-4
+    y = c.output_samples
+    agg = np.minimum(c.output_strengths(x1, x2)[:, None, :], c.output_membership(y)).max(axis=2)
+    plain = agg @ y / agg.sum(axis=1)
+    assert np.abs(plain - exact).max() > 0.01  # why the plain sum is not used
+
+
+# --------------------------------------------------------------------------- tri / trap
+
+
+def _tri_trap_spec() -> ControllerSpec:
+    return ControllerSpec.model_validate({
+        "inputs": [
+            {"name": "a", "universe": [0.0, 10.0], "sets": [
+                {"name": "L", "mf": "trap", "points": [0.0, 0.0, 2.0, 4.0]},
+                {"name": "M", "mf": "tri", "points": [2.0, 5.0, 8.0]},
+                {"name": "H", "mf": "trap", "points": [6.0, 8.0, 10.0, 10.0]}]},
+            {"name": "b", "universe": [-1.0, 1.0], "sets": [
+                {"name": "N", "mf": "tri", "points": [-1.0, -1.0, 0.0]},
+                {"name": "Z", "mf": "tri", "points": [-1.0, 0.0, 1.0]},
+                {"name": "P", "mf": "tri", "points": [0.0, 1.0, 1.0]}]}],
+        "output": {"name": "out", "universe": [0.0, 1.0], "sets": [
+            {"name": "lo", "mf": "tri", "points": [0.0, 0.0, 0.5]},
+            {"name": "mid", "mf": "trap", "points": [0.1, 0.4, 0.6, 0.9]},
+            {"name": "hi", "mf": "tri", "points": [0.5, 1.0, 1.0]}]},
+        "rules": [["lo", "lo", "mid"], ["lo", "mid", "hi"], ["mid", "hi", "hi"]],
+    })
+
+
+def test_tri_trap_memberships() -> None:
+    c = Controller.from_spec(_tri_trap_spec(), 1001)
+    np.testing.assert_allclose(
+        c.membership(0, [0.0, 1.0, 3.0, 5.0, 6.5, 9.0, 12.0, -3.0]),
+        [[1, 0, 0], [1, 0, 0], [0.5, 1 / 3, 0], [0, 1, 0], [0, 0.5, 0.25], [0, 0, 1],
+         [0, 0, 1], [1, 0, 0]],  # 12 and -3 are clipped to the universe ends
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(c.output_membership([0.0, 0.25, 0.5, 0.75, 1.0]),
+                               [[1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [0, 0.5, 0.5], [0, 0, 1]],
+                               atol=1e-12)
+
+
+def test_periodic_tri_wraps_around_its_peak() -> None:
+    spec = ControllerSpec.model_validate({
+        "inputs": [
+            {"name": "a", "universe": [0.0, 1.0], "sets": [
+                {"name": "A", "mf": "tri", "points": [-1.0, 0.5, 2.0]}]},
+            {"name": "theta", "universe": [-math.pi, math.pi], "period": TWO_PI, "sets": [
+                {"name": "back", "mf": "tri", "points": [math.pi - 1, math.pi, math.pi + 1]},
+                {"name": "front", "mf": "trap", "points": [-1.0, -0.5, 0.5, 1.0]}]}],
+        "output": {"name": "out", "universe": [0.0, 1.0], "sets": [
+            {"name": "lo", "mf": "tri", "points": [0.0, 0.0, 1.0]},
+            {"name": "hi", "mf": "tri", "points": [0.0, 1.0, 1.0]}]},
+        "rules": [["hi", "lo"]],
+    })
+    c = Controller.from_spec(spec, 1001)
+    mu = c.membership(1, [math.pi, -math.pi, -math.pi + 0.5, math.pi - 0.5, 0.0, 0.75 + TWO_PI])
+    np.testing.assert_allclose(mu, [[1, 0], [1, 0], [0.5, 0], [0.5, 0], [0, 1], [0, 0.5]],
+                               atol=1e-12)
+
+
+def test_no_rule_fires_gives_midpoint() -> None:
+    spec = _tri_trap_spec().model_dump()
+    spec["inputs"][0]["sets"] = [
+        {"name": "L", "mf": "tri", "points": [0.0, 1.0, 2.0]},
+        {"name": "M", "mf": "tri", "points": [3.0, 4.0, 5.0]},
+        {"name": "H", "mf": "tri", "points": [6.0, 8.0, 10.0]},
+    ]
+    c = Controller.from_spec(ControllerSpec.model_validate(spec), 1001)
+    # a = 2.5 is in the gap between L and M: every strength is 0
+    assert c.output_strengths(2.5, 0.3).max() == 0.0
+    assert c.evaluate(2.5, 0.3) == 0.5
+    out = c.evaluate(np.array([2.5] * 10 + [1.0]), np.full(11, 0.3))  # batch path too
+    assert np.all(out[:10] == 0.5) and out[10] != 0.5
+
+
+# --------------------------------------------------------------------------- to_dict
+
+
+def test_to_dict_contract_shape(ctls: dict[str, Controller]) -> None:
+    d = ctls["eta"].to_dict()
+    assert set(d) == {"inputs", "output", "rules", "and", "implication", "aggregation",
+                      "defuzzification", "resolution"}
+    assert (d["and"], d["implication"], d["aggregation"], d["defuzzification"]) == (
+        "min", "min", "max", "centroid")
+    assert d["resolution"] == 1001
+    for var in [*d["inputs"], d["output"]]:
+        assert set(var) == {"name", "universe", "period", "sets"}
+        assert isinstance(var["universe"], list) and len(var["universe"]) == 2
+        for s in var["sets"]:
+            assert set(s) == {"name", "mf", "mean", "sigma"} and s["mf"] == "gauss"
+    assert [v["period"] for v in d["inputs"]] == [None, TWO_PI]
+    assert d["output"]["period"] is None
+    json.dumps(d)  # plain data
+    tri = Controller.from_spec(_tri_trap_spec(), 101).to_dict()
+    assert tri["inputs"][0]["sets"][1] == {"name": "M", "mf": "tri", "points": [2.0, 5.0, 8.0]}
+    assert tri["inputs"][0]["sets"][0]["mf"] == "trap"
+
+
+@pytest.mark.parametrize("which", ["eta", "k_v_rep", "tri_trap"])
+def test_to_dict_round_trip(ctls: dict[str, Controller], which: str) -> None:
+    c = Controller.from_spec(_tri_trap_spec(), 1001) if which == "tri_trap" else ctls[which]
+    d = json.loads(json.dumps(c.to_dict()))
+    rebuilt = Controller.from_spec(
+        ControllerSpec.model_validate({k: d[k] for k in ("inputs", "output", "rules")}),
+        d["resolution"],
+    )
+    assert rebuilt.to_dict() == d
+    rng = np.random.default_rng(11)
+    lo1, hi1 = c.spec.inputs[0].universe
+    lo2, hi2 = c.spec.inputs[1].universe
+    x1, x2 = rng.uniform(lo1 - 0.5, hi1 + 0.5, 500), rng.uniform(lo2 - 1, hi2 + 1, 500)
+    np.testing.assert_array_equal(rebuilt.evaluate(x1, x2), c.evaluate(x1, x2))
+
+
+# --------------------------------------------------------------------------- scikit-fuzzy
+
+
+def _skfuzzy_sim(spec: ControllerSpec, resolution: int, n_antecedent: int = 10_001) -> Any:
+    """The same controller in scikit-fuzzy, built from the spec independently of fuzzy.py.
+
+    skfuzzy has no periodic MFs: a periodic Gaussian is given as the membership array of the
+    wrapped distance. Input memberships are interpolated linearly from the sampled universe,
+    hence the fine antecedent universes. One simulation per control system (stale state).
+    """
+    import skfuzzy as fuzz
+    from skfuzzy import control as ctrl
+
+    def mf(var: Any, u: np.ndarray, s: Any) -> np.ndarray:
+        if s.mf == "gauss":
+            dist = u - s.mean
+            if var.period is not None:
+                dist = (dist + var.period / 2) % var.period - var.period / 2
+            return np.exp(-0.5 * (dist / s.sigma) ** 2)
+        assert var.period is None, "periodic tri/trap not needed here"
+        return (fuzz.trimf if s.mf == "tri" else fuzz.trapmf)(u, list(s.points))
+
+    ants = []
+    for var in spec.inputs:
+        ant = ctrl.Antecedent(np.linspace(*var.universe, n_antecedent), var.name)
+        for s in var.sets:
+            ant[s.name] = mf(var, ant.universe, s)
+        ants.append(ant)
+    out = spec.output
+    con = ctrl.Consequent(np.linspace(*out.universe, resolution), out.name,
+                          defuzzify_method="centroid")
+    for s in out.sets:
+        con[s.name] = mf(out, con.universe, s)
+    rules = [
+        ctrl.Rule(ants[0][spec.inputs[0].sets[i].name] & ants[1][spec.inputs[1].sets[j].name],
+                  con[out.sets[k].name])
+        for i, row in enumerate(spec.rule_indices()) for j, k in enumerate(row)
+    ]
+    return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=False)
+
+
+def _skfuzzy_eval(sim: Any, spec: ControllerSpec, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
+    n1, n2, no = spec.inputs[0].name, spec.inputs[1].name, spec.output.name
+    out = []
+    for a, b in zip(x1, x2, strict=True):
+        sim.input[n1] = float(a)
+        sim.input[n2] = float(b)
+        sim.compute()
+        out.append(sim.output[no])
+    return np.array(out)
+
+
+@pytest.mark.filterwarnings("ignore:Passing more than 2 positional:DeprecationWarning")
+@pytest.mark.parametrize("which", ["eta", "k_v_rep", "tri_trap"])
+def test_matches_scikit_fuzzy(ctls: dict[str, Controller], which: str) -> None:
+    pytest.importorskip("skfuzzy", reason="scikit-fuzzy (test extra) is not installed")
+    c = Controller.from_spec(_tri_trap_spec(), 1001) if which == "tri_trap" else ctls[which]
+    spec = c.spec
+    sim = _skfuzzy_sim(spec, c.resolution)
+    rng = np.random.default_rng(2024)
+    n = 50 if which == "tri_trap" else 100  # ~25–50 ms per point in skfuzzy
+    x1 = rng.uniform(*spec.inputs[0].universe, n)
+    x2 = rng.uniform(*spec.inputs[1].universe, n)
+    ref = _skfuzzy_eval(sim, spec, x1, x2)
+    lo, hi = spec.output.universe
+    err = np.abs(c.evaluate(x1, x2) - ref).max()
+    assert err <= 1e-3 * (hi - lo)
+    # skfuzzy inserts the clip points into the universe (exact piecewise-linear centroid);
+    # ours differs only by the trapezoidal rule's corner cutting (≈ 7e-5 here), so a much
+    # tighter bound holds, and it catches a plain Σyμ/Σμ centroid (off by ≈ 0.045)
+    assert err <= 1e-5 * (hi - lo)
