@@ -154,81 +154,90 @@ def simulate(
     obs_r_m = obs_r * m
     robot_r = scn.robot.radius
 
+    # State in force-law units; the record is converted back to scenario units at the end.
+    x, v, goal, v_goal, obs = x * m, v * m, goal * m, v_goal * m, obs * m
     n_rows = max_steps + 1
-    rec = {
-        "t": np.empty(n_rows), "robot": np.empty((n_rows, 2)), "robot_vel": np.empty((n_rows, 2)),
-        "goal": np.empty((n_rows, 2)), "goal_vel": np.empty((n_rows, 2)),
-        "obstacles": np.empty((n_rows, k, 2)), "obstacle_vel": np.empty((n_rows, k, 2)),
-        "f_att": np.empty((n_rows, 2)), "f_rep": np.empty((n_rows, k, 2)),
-        "f_total": np.empty((n_rows, 2)), "eta": np.empty((n_rows, k)),
-        "k_v_rep": np.empty((n_rows, k)), "d": np.empty((n_rows, k)),
-        "theta": np.empty((n_rows, k)), "dv": np.empty((n_rows, k)),
-        "clearance": np.empty((n_rows, k)),
-    }
+    rec_x, rec_v = np.empty((n_rows, 2)), np.empty((n_rows, 2))
+    rec_goal, rec_obs = np.empty((n_rows, 2)), np.empty((n_rows, k, 2))
+    rec_obs_vel, rec_total = np.empty((n_rows, k, 2)), np.empty((n_rows, 2))
+    rec_eta, rec_kv = np.empty((n_rows, k)), np.empty((n_rows, k))
 
+    tol_m, speed_m = tol * m, speed * m
+    max_speed_m = None if scn.robot.max_speed is None else scn.robot.max_speed * m
+    accel_m = None if max_accel is None else max_accel * m
+    vg_dt = v_goal * dt
     window = max(1, math.ceil(STUCK_WINDOW_S / dt))
-    best = math.hypot(*(goal - x))
+    best = math.hypot(goal[0] - x[0], goal[1] - x[1])
     best_step = 0
+    progress_eps = STUCK_PROGRESS * speed_m * dt
     outcome, reason = "timeout", f"max_steps = {max_steps} elapsed"
     step = 0
     while True:
         t = step * dt
-        world = World(x * m, v * m, goal * m, v_goal * m, obs * m, obs_vel * m, obs_r_m,
-                      rho0_m, robot_r * m)
-        f = planner.forces(world)
-        clearance = f.rho / m
-        for name, value in (
-            ("t", t), ("robot", x), ("robot_vel", v), ("goal", goal), ("goal_vel", v_goal),
-            ("obstacles", obs), ("obstacle_vel", obs_vel), ("f_att", f.att), ("f_rep", f.rep),
-            ("f_total", f.total), ("eta", f.eta), ("k_v_rep", f.k_v_rep), ("d", f.d),
-            ("theta", f.theta), ("dv", f.dv), ("clearance", clearance),
-        ):
-            rec[name][step] = value
+        obs_vel_m = obs_vel * m
+        f = planner.forces(World(x, v, goal, v_goal, obs, obs_vel_m, obs_r_m, rho0_m, robot_r * m),
+                           full=False)
+        rec_x[step], rec_v[step], rec_goal[step] = x, v, goal
+        rec_obs[step], rec_obs_vel[step], rec_total[step] = obs, obs_vel_m, f.total
+        rec_eta[step], rec_kv[step] = f.eta, f.k_v_rep
         if progress is not None:
             progress(step, max_steps)
 
         dist = math.hypot(goal[0] - x[0], goal[1] - x[1])
-        if dist <= tol:
+        if dist <= tol_m:
             outcome, reason = "reached", f"within {tol:g} of the goal at t = {t:g} s"
             break
-        if k and clearance.min() <= 0.0:
-            i = int(clearance.argmin())
+        if k and f.rho.min() <= 0.0:
+            i = int(f.rho.argmin())
             outcome, reason = "collision", f"touched obstacles[{i}] at t = {t:g} s"
             break
         if step >= max_steps:
             break
-        if dist < best - STUCK_PROGRESS * speed * dt:
+        if dist < best - progress_eps:
             best, best_step = dist, step
         elif step - best_step >= window:
             outcome = "stuck"
             reason = (f"no progress toward the goal for {window * dt:g} s "
-                      f"(closest {best:.3g} units, at t = {best_step * dt:g} s)")
+                      f"(closest {best / m:.3g} units, at t = {best_step * dt:g} s)")
             break
-        f_mag = math.hypot(f.total[0], f.total[1])
+        fx, fy = f.total[0], f.total[1]
+        f_mag = math.hypot(fx, fy)
         if f_mag <= STALL_FORCE * math.hypot(f.att[0], f.att[1]):
             outcome, reason = "stuck", f"forces cancel (|F| = {f_mag:.3g}) at t = {t:g} s"
             break
 
         # Kinematics: move along the resultant at the cruise speed (docs/model.md).
-        v_des = f.total * (speed / f_mag) if f_mag > 0.0 else np.zeros(2)
-        if max_accel is not None:
-            dv_ = v_des - v
+        v_new = f.total * (speed_m / f_mag) if f_mag > 0.0 else np.zeros(2)
+        if accel_m is not None:
+            dv_ = v_new - v
             dv_norm = math.hypot(dv_[0], dv_[1])
-            limit = max_accel * dt
+            limit = accel_m * dt
             if dv_norm > limit:
-                v_des = v + dv_ * (limit / dv_norm)
-            v_norm = math.hypot(v_des[0], v_des[1])
-            if scn.robot.max_speed is not None and v_norm > scn.robot.max_speed:
-                v_des = v_des * (scn.robot.max_speed / v_norm)
-        v = v_des
+                v_new = v + dv_ * (limit / dv_norm)
+            v_norm = math.hypot(v_new[0], v_new[1])
+            if max_speed_m is not None and v_norm > max_speed_m:
+                v_new = v_new * (max_speed_m / v_norm)
+        v = v_new
         x = x + v * dt
-        goal = goal + v_goal * dt
-        obs = obs + obs_vel * dt
+        goal = goal + vg_dt
+        obs = obs + obs_vel_m * dt
         step += 1
         obs_vel = vel_sched.at(step * dt, obs_vel.copy())
 
     n = step + 1
-    record = Record(**{name: arr[:n].copy() for name, arr in rec.items()})
+    # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded
+    # state: recompute it for all steps in one vectorized call instead of inside the loop.
+    world = World(rec_x[:n], rec_v[:n], rec_goal[:n], np.broadcast_to(v_goal, (n, 2)),
+                  rec_obs[:n], rec_obs_vel[:n], obs_r_m, rho0_m, robot_r * m)
+    full = planner.forces(world, full=True)
+    record = Record(
+        t=np.arange(n) * dt, robot=rec_x[:n] / m, robot_vel=rec_v[:n] / m,
+        goal=rec_goal[:n] / m, goal_vel=np.repeat(v_goal[None] / m, n, axis=0),
+        obstacles=rec_obs[:n] / m, obstacle_vel=rec_obs_vel[:n] / m,
+        f_att=full.att, f_rep=full.rep, f_total=rec_total[:n].copy(),
+        eta=rec_eta[:n].copy(), k_v_rep=rec_kv[:n].copy(), d=full.d, theta=full.theta,
+        dv=full.dv, clearance=full.rho / m,
+    )
     return Run(scn, planner.name, record, compute_metrics(record, outcome, reason, dt))
 
 

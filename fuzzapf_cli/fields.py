@@ -32,6 +32,8 @@ RHO_MIN_FRACTION: float = 1e-3
 
 VelocityMode = Literal["closing", "literal"]
 
+_TINY = float(np.finfo(np.float64).tiny)
+
 
 def _f(a: ArrayLike) -> FloatArray:
     return np.asarray(a, dtype=np.float64)
@@ -47,15 +49,14 @@ def _unit(d: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Norm and unit vector of ``d`` along the last axis; the unit vector of a zero vector is
     zero (never NaN)."""
     norm = np.hypot(d[..., 0], d[..., 1])
-    nz = norm > 0.0
-    safe = np.where(nz, norm, 1.0)
-    u = np.where(nz[..., None], d / safe[..., None], 0.0)
+    # d is exactly 0 wherever norm is, so dividing by a tiny floor gives the zero vector there
+    u = d / np.maximum(norm, _TINY)[..., None]
     return norm, u
 
 
 def _floor(rho0: FloatArray, rho_min: ArrayLike | None) -> FloatArray:
     floor = RHO_MIN_FRACTION * rho0 if rho_min is None else _f(rho_min)
-    if np.any(floor <= 0.0):
+    if (floor <= 0.0).any():
         raise ValueError("rho_min must be > 0")
     return floor
 
@@ -67,7 +68,7 @@ def _repulsive_terms(
     (zero outside the influence distance, never negative) and the contact floor."""
     rho_a = _f(rho)
     rho0_a = _f(rho0)
-    if np.any(rho0_a <= 0.0):
+    if (rho0_a <= 0.0).any():
         raise ValueError("rho0 must be > 0")
     floor = _floor(rho0_a, rho_min)
     rho_c = np.maximum(rho_a, floor)
@@ -78,7 +79,7 @@ def _repulsive_terms(
 
 def _check_n(n: ArrayLike) -> FloatArray:
     n_a = _f(n)
-    if np.any(n_a < 0.0):
+    if (n_a < 0.0).any():
         raise ValueError("n must be >= 0 (the paper requires n > 0; n = 0 is classic APF)")
     return n_a
 

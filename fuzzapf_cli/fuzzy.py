@@ -29,9 +29,11 @@ Inputs:
 If no rule fires (every firing strength is 0, possible with tri/trap sets, or when Gaussians
 underflow) the output is the midpoint of the output universe, as MATLAB's ``evalfis`` does.
 
-Cost per point: O(n1·n2) for the rule strengths plus O(m·N) for aggregation and centroid
-(m output sets, N = resolution); batches are processed in chunks of ``_CHUNK`` points so the
-(chunk, N) work arrays stay a few MB.
+Cost per point: O(n1·n2) for the rule strengths; the centroid is a linear functional of the
+sampled aggregate, which the layer-cake tables (:class:`_LayerCake`, built once: 2^m − 1 upper
+envelopes of the m output sets, sorted, with prefix sums) give in O(m log N) instead of
+O(m·N). Single points (and very large output tables) use the direct O(m·N) aggregation.
+Batches run in chunks, so memory stays a few MB whatever the batch size.
 """
 
 from __future__ import annotations

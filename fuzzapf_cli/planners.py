@@ -111,6 +111,9 @@ class BasePlanner:
             f = f + fields.attractive_velocity_force(w.v, w.v_goal, self.cfg.k_v)
         return f
 
+    #: whether the gains depend on the fuzzy inputs (so the hot path must compute them)
+    needs_inputs = False
+
     def gains(
         self, d: FloatArray, theta: FloatArray, dv: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
@@ -122,10 +125,15 @@ class BasePlanner:
     ) -> FloatArray:
         raise NotImplementedError
 
-    def forces(self, w: World) -> Forces:
+    def forces(self, w: World, *, full: bool = True) -> Forces:
+        """Forces at `w`. With `full=False` (the engine's hot path) the fuzzy inputs are only
+        computed when the gains need them (d, theta, dv are then zeros)."""
         rho, n_hat = fields.obstacle_geometry(w.x, w.obs_pos, w.obs_radius, w.robot_radius)
-        h = heading(w.v, w.x, w.goal)
-        d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
+        if full or self.needs_inputs:
+            h = heading(w.v, w.x, w.goal)
+            d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
+        else:
+            d = theta = dv = np.zeros_like(rho)
         eta, k_v_rep = self.gains(d, theta, dv)
         att = self.attraction(w)
         rep = self.repulsion(w, rho, n_hat, eta, k_v_rep)
@@ -177,6 +185,8 @@ class ImprovedPlanner(BasePlanner):
 class FuzzyPlanner(ImprovedPlanner):
     """The improved planner with η from controller 1 (d, θ) and K'_v from controller 2 (ΔV, θ),
     evaluated per obstacle at every step (section 3.2)."""
+
+    needs_inputs = True
 
     def __init__(self, cfg: PlannerConfig) -> None:
         super().__init__(cfg)

@@ -1,0 +1,84 @@
+"""Engine speed: steps/s of each planner against a bare numpy floor, measured in one run.
+
+The floor is a loop doing only the traditional force sum and a position update with plain
+numpy (no records, no detectors). Goals at 10 obstacles: traditional >= 0.5x the floor, fuzzy
+>= 0.25x; cost growing linearly with the number of obstacles.
+
+    python benchmarks/engine_bench.py [--steps 2000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from fuzzapf_cli.engine import simulate
+from fuzzapf_cli.scenario import Scenario
+
+
+def scenario(k: int, steps: int) -> Scenario:
+    """k static obstacles on a ring far from the path, so every run lasts `steps` steps."""
+    ang = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    obs = [{"position": [float(200 + 50 * np.cos(a)), float(200 + 50 * np.sin(a))]}
+           for a in ang]
+    return Scenario.model_validate({
+        "robot": {"start": [0, 0], "velocity": [0.01, 0.0]},
+        "goal": {"position": [1000, 0]},
+        "obstacles": obs,
+        "sim": {"max_steps": steps},
+    })
+
+
+def floor(k: int, steps: int) -> float:
+    """Steps/s of the bare traditional force sum."""
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(5, 50, (k, 2))
+    r = np.full(k, 0.1)
+    rho0 = np.full(k, 2.0)
+    x, goal = np.zeros(2), np.array([100.0, 0.0])
+    xi, eta = 100.0, 50.0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        d = x - obs
+        dist = np.hypot(d[:, 0], d[:, 1])
+        rho = dist - r
+        g = np.where(rho < rho0, 1.0 / rho - 1.0 / rho0, 0.0)
+        f = (eta * g / (rho * rho * dist))[:, None] * d
+        total = -xi * (x - goal) + f.sum(axis=0)
+        x = x + 0.01 * total / np.hypot(total[0], total[1])
+    return steps / (time.perf_counter() - t0)
+
+
+def engine(planner: str, k: int, steps: int, repeats: int = 3) -> float:
+    scn = scenario(k, steps)
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run = simulate(scn, planner)
+        rate = run.metrics.steps / (time.perf_counter() - t0)
+        best = max(best, rate)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=2000)
+    args = ap.parse_args()
+    steps = args.steps
+    floor10 = max(floor(10, steps) for _ in range(3))
+    print(f"floor (bare numpy traditional force sum), 10 obstacles: {floor10:,.0f} steps/s")
+    print(f"{'obstacles':>9} {'planner':>12} {'steps/s':>10} {'x floor@10':>10} {'us/step':>8}")
+    for k in (1, 10, 100, 1000):
+        for planner in ("traditional", "improved", "fuzzy"):
+            rate = engine(planner, k, steps if k < 1000 else steps // 4)
+            print(f"{k:>9} {planner:>12} {rate:>10,.0f} {rate / floor10:>10.2f} "
+                  f"{1e6 / rate:>8.1f}")
+    t10 = engine("traditional", 10, steps) / floor10
+    f10 = engine("fuzzy", 10, steps) / floor10
+    print(f"goals at 10 obstacles: traditional {t10:.2f}x (>= 0.5), fuzzy {f10:.2f}x (>= 0.25)")
+
+
+if __name__ == "__main__":
+    main()
