@@ -6,17 +6,31 @@ error exits 1 with a one-line message, and its traceback only with `--debug`.
 
 from __future__ import annotations
 
+import difflib
 import json
+import re
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Annotated
+from inspect import cleandoc
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
 
 from . import __version__
-from .report import scenario_summary, validation_table
+from .planners import planner_names
+from .report import (
+    StepProgress,
+    check_verdict,
+    compare_table,
+    log_report,
+    run_report,
+    run_summary,
+    trace_width,
+    validation_table,
+)
 from .scenario import (
     Problem,
     Scenario,
@@ -25,6 +39,9 @@ from .scenario import (
     load_scenario,
     resolve_scenario,
 )
+
+if TYPE_CHECKING:
+    from .engine import Run
 
 out = Console(highlight=False)
 err = Console(stderr=True, highlight=False)
@@ -36,7 +53,8 @@ app = typer.Typer(
         " (Khatib) method, the improved repulsion with a goal-distance factor and velocity"
         " terms, and the dynamic fuzzy APF that tunes the repulsion gains per obstacle.\n\n"
         "Start with [bold]fuzzapf scenarios[/bold] to list the bundled paper experiments,"
-        " then [bold]fuzzapf run fig4_goal_near_obstacle[/bold]."
+        " then [bold]fuzzapf run[/bold] (the paper's Fig. 6) or [bold]fuzzapf compare"
+        " traditional vs fuzzy[/bold]."
     ),
     rich_markup_mode="rich",
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -67,6 +85,17 @@ def _root(
     _DEBUG["on"] = debug
 
 
+def _command(fn: Callable[..., None]) -> Callable[..., None]:
+    """`app.command()` with the docstring's paragraphs unwrapped for the help screen.
+
+    typer's rich help keeps single line breaks, so a docstring wrapped at 100 columns would
+    show ragged lines; here each paragraph becomes one line that rich wraps to the terminal.
+    """
+    doc = cleandoc(fn.__doc__ or "")
+    fn.__doc__ = "\n\n".join(" ".join(par.split()) for par in doc.split("\n\n"))
+    return app.command()(fn)
+
+
 class UserError(Exception):
     """Bad input that is not a scenario file problem (a bad option value, a bad log)."""
 
@@ -80,7 +109,7 @@ def _user_errors() -> Iterator[None]:
         err.print(str(exc), style="red", markup=False, soft_wrap=True)
         raise typer.Exit(2) from None
     except UserError as exc:
-        err.print(f"error: {exc}", style="red", markup=False)
+        err.print(f"error: {exc}", style="red", markup=False, soft_wrap=True)
         raise typer.Exit(2) from None
 
 
@@ -88,23 +117,35 @@ def _load(ref: str) -> Scenario:
     return load_scenario(resolve_scenario(ref))
 
 
+def _jsonable(obj: Any) -> Any:
+    """json.dumps fallback: paths as strings, numpy scalars and arrays as Python values."""
+    if isinstance(obj, Path):
+        return str(obj)
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    raise TypeError(f"{type(obj).__name__} is not JSON serializable")
+
+
 def _print_json(obj: object) -> None:
-    sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False) + "\n")
+    sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False, default=_jsonable) + "\n")
 
 
 # --------------------------------------------------------------------------- commands
 
 
-@app.command()
+@_command
 def validate(
     files: Annotated[
-        list[str], typer.Argument(help="Scenario files (or bundled scenario names).")
+        list[str],
+        typer.Argument(metavar="FILE", help="Scenario files (or bundled scenario names)."),
     ],
     as_json: JsonOpt = False,
 ) -> None:
     """Check scenario files without simulating; report every problem with file:line:column.
 
-    Exit code 0 when all files are valid, 2 when any is not.
+    Every problem in a file is reported, not only the first: YAML syntax, unknown or
+    misspelt keys, values out of range, impossible geometry. Exit code 0 when all files are
+    valid, 2 when any is not.
 
     Example: [bold]fuzzapf validate scenarios/*.yaml[/bold]
     """
@@ -129,7 +170,7 @@ def validate(
         raise typer.Exit(2)
 
 
-@app.command()
+@_command
 def schema(
     output: Annotated[
         str | None, typer.Option("-o", "--out", help="Write to this file instead of stdout.")
@@ -151,11 +192,14 @@ def schema(
         sys.stdout.write(text)
 
 
-@app.command()
+@_command
 def scenarios(as_json: JsonOpt = False) -> None:
     """List the bundled scenarios (the paper's experiments and failure cases).
 
-    Run one by name: [bold]fuzzapf run fig5_narrow_channel[/bold]
+    Each one is a YAML file shipped with the package: its name, obstacle count and what it
+    shows. Run one by name, or copy its file (see --json for paths) as a starting point.
+
+    Example: [bold]fuzzapf run fig5_narrow_channel[/bold]
     """
     rows = []
     for name, path in bundled_scenarios().items():
@@ -173,25 +217,199 @@ def scenarios(as_json: JsonOpt = False) -> None:
     out.print(table)
 
 
-@app.command()
+PlannerOpt = Annotated[
+    str | None,
+    typer.Option("--planner", "-p", metavar="NAME",
+                 help=f"Planner to use: {' | '.join(planner_names())}. "
+                 "Default: the scenario's planner.kind."),
+]
+NoLogOpt = Annotated[bool, typer.Option("--no-log", help="Do not write an MCAP log.")]
+
+DEFAULT_SCENARIO = "fig6_moving"
+_VS = {"vs", "vs.", "versus"}
+
+
+def _check_planner(name: str) -> str:
+    """`name` if it is a registered planner, else a UserError listing the choices."""
+    known = planner_names()
+    if name in known:
+        return name
+    hint = ""
+    if name in bundled_scenarios() or name.endswith((".yaml", ".yml")):
+        hint = f" ({name!r} looks like a scenario: pass it with --scenario)"
+    else:
+        close = difflib.get_close_matches(name, known, n=1)
+        if close:
+            hint = f" (did you mean {close[0]!r}?)"
+    raise UserError(f"unknown planner {name!r}{hint}; choose one of: {', '.join(known)}")
+
+
+def _log_path(scn: Scenario, planner: str) -> Path:
+    """Default log location: runs/<scenario>-<planner>.mcap under the current directory."""
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", f"{scn.name or 'scenario'}-{planner}")
+    return Path("runs") / f"{stem}.mcap"
+
+
+def _simulate(scn: Scenario, planner: str | None,
+              progress: Callable[[int, int], None] | None = None) -> Run:
+    from .engine import simulate
+
+    return simulate(scn, planner, progress=progress)
+
+
+def _write_log(run_: Run, path: Path) -> str:
+    """Write the run's MCAP log to `path` (parents created); return the path as shown."""
+    from .log import write_run
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_run(run_, path)
+    except OSError as exc:
+        raise UserError(f"cannot write the log to {path}: {exc.strerror or exc}") from None
+    return str(path)
+
+
+@_command
 def run(
     scenario: Annotated[
-        str, typer.Argument(help="Scenario file or bundled name.")
-    ] = "fig4_goal_near_obstacle",
-    as_json: JsonOpt = False,
+        str, typer.Argument(metavar="SCENARIO",
+                            help="Scenario file or bundled name (see `fuzzapf scenarios`).")
+    ] = DEFAULT_SCENARIO,
+    planner: PlannerOpt = None,
+    out_path: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", metavar="LOG.mcap", dir_okay=False,
+                     help="Where to write the MCAP log. Default: runs/<scenario>-<planner>.mcap."),
+    ] = None,
+    no_log: NoLogOpt = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print one JSON summary on stdout (nothing else).")
+    ] = False,
+    check: Annotated[
+        bool, typer.Option("--check", help="Exit 1 if the outcome differs from the "
+                           "scenario's expect entry for this planner.")
+    ] = False,
 ) -> None:
     """Simulate one scenario with one planner and report the outcome.
 
-    Example: [bold]fuzzapf run scenarios/fig4_goal_near_obstacle.yaml[/bold]
+    Prints the scenario, the metrics, the outcome (reached, stuck, timeout or collision) and
+    a sparkline trace of the resultant force, the clearance and, for the fuzzy planner, the
+    fuzzy repulsion gain η; writes the whole run to an MCAP log for Foxglove or
+    [bold]fuzzapf inspect[/bold]. Without a SCENARIO it runs fig6_moving, the paper's Fig. 6.
+    With [bold]--check[/bold] the exit code tells whether the scenario's expect block held.
+
+    Example: [bold]fuzzapf run fig4_goal_near_obstacle --planner traditional --check[/bold]
     """
     with _user_errors():
+        if planner is not None:
+            _check_planner(planner)
+        if no_log and out_path is not None:
+            raise UserError("--out and --no-log contradict each other; pass one of them")
         scn = _load(scenario)
+        with StepProgress(err, f"{scn.name} · {planner or scn.planner.kind}") as bar:
+            result = _simulate(scn, planner, bar)
+        log = None if no_log else _write_log(result, out_path or _log_path(scn, result.planner))
+    summary = run_summary(result, log)
+    info = err if as_json else out
     if as_json:
-        _print_json({"scenario": scn.name, "validated": True, "simulated": False})
-        return
-    out.print(scenario_summary(scn))
-    out.print("[yellow]The simulation engine is not built yet: this scenario was validated, "
-              "not simulated.[/yellow]")
+        _print_json(summary)
+        if log is not None:
+            err.print(f"log: {log}", markup=False)
+    else:
+        out.print(run_report(result, log, trace_width(out.width)))
+    if check:
+        passed, verdict = check_verdict(summary)
+        info.print(verdict)
+        if not passed:
+            raise typer.Exit(1)
+
+
+@_command
+def compare(
+    planners: Annotated[
+        list[str],
+        typer.Argument(metavar="PLANNER",
+                       help=f"Planners to compare ({', '.join(planner_names())}); "
+                       "'vs' between names is optional."),
+    ],
+    scenario: Annotated[
+        list[str] | None,
+        typer.Option("--scenario", "-s", metavar="SCENARIO",
+                     help="Scenario file or bundled name; repeat for several. "
+                     "Default: every bundled scenario."),
+    ] = None,
+    no_log: NoLogOpt = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help='Print {"results": \\[summary, ...]} on stdout.')
+    ] = False,
+) -> None:
+    """Run scenarios with several planners and show them side by side.
+
+    One row per scenario × planner with the outcome, steps, time, path length, clearance,
+    oscillations and heading change; the best value of each metric per scenario is bold
+    green. Each run writes its log to runs/<scenario>-<planner>.mcap unless
+    [bold]--no-log[/bold]; [bold]--json[/bold] gives the same summaries as
+    [bold]run --json[/bold].
+
+    Example: [bold]fuzzapf compare traditional vs fuzzy -s fig6_moving[/bold]
+    """
+    with _user_errors():
+        names = list(dict.fromkeys(
+            _check_planner(p) for p in planners if p.lower() not in _VS))
+        if not names:
+            raise UserError("name at least one planner, e.g. `fuzzapf compare traditional "
+                            "vs fuzzy`")
+        refs = list(dict.fromkeys(scenario)) if scenario else list(bundled_scenarios())
+        if not refs:
+            raise UserError("no scenarios: pass --scenario FILE (no bundled scenarios found)")
+        scns = [_load(ref) for ref in refs]
+        summaries: list[dict[str, object]] = []
+        jobs = [(scn, name) for scn in scns for name in names]
+        with StepProgress(err, "compare", total=len(jobs)) as bar:
+            for scn, name in jobs:
+                if len(scns) > 1:
+                    bar.describe(f"{scn.name} · {name}")
+                result = _simulate(scn, name)
+                log = None if no_log else _write_log(result, _log_path(scn, name))
+                summaries.append(run_summary(result, log))
+                bar.advance()
+    logs = [str(s["log"]) for s in summaries if s["log"] is not None]
+    where = (f"{len(logs)} log(s) written under {Path(logs[0]).parent}/" if logs
+             else "no logs written (--no-log)")
+    if as_json:
+        _print_json({"results": summaries})
+        if logs:
+            err.print(where, markup=False)
+    else:
+        out.print(compare_table(summaries))
+        out.print(where, style="dim", markup=False)
+
+
+@_command
+def inspect(
+    log_file: Annotated[Path, typer.Argument(metavar="LOG.mcap", help="An MCAP log from "
+                                             "`fuzzapf run` or `fuzzapf compare`.")],
+    as_json: JsonOpt = False,
+) -> None:
+    """Summarize an MCAP log: scenario, planner, outcome, metrics and its topics.
+
+    Reads only the log's summary, metadata and final message, so it is quick on long runs.
+    A missing, truncated or non-MCAP file exits with code 2.
+
+    Example: [bold]fuzzapf inspect runs/fig6_moving-fuzzy.mcap[/bold]
+    """
+    from .log import LogError, summarize_log
+
+    with _user_errors():
+        try:
+            info = summarize_log(log_file)
+        except LogError as exc:
+            msg = str(exc)
+            raise UserError(msg if str(log_file) in msg else f"{log_file}: {msg}") from None
+    if as_json:
+        _print_json(info)
+    else:
+        out.print(log_report(info))
 
 
 # --------------------------------------------------------------------------- entry point

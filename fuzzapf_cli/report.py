@@ -1,26 +1,51 @@
 """Terminal rendering with rich: scenario summaries, validation results, run reports.
 
-Pure presentation: functions here take already-computed objects and return rich renderables;
-they never simulate or read files.
+Pure presentation: functions here take already-computed objects (scenarios, runs, log
+summaries) and return rich renderables, JSON-ready dicts or strings; they never simulate or
+read files. The one stateful helper, `StepProgress`, draws a transient progress bar on a
+console it is given (stderr in the CLI).
 """
 
 from __future__ import annotations
 
-from rich.console import Group
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from types import TracebackType
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from rich import box
+from rich.console import Console, Group, RenderableType
 from rich.panel import Panel
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeElapsedColumn,
+)
 from rich.table import Table
 from rich.text import Text
 
 from .scenario import Problem, Scenario
+
+if TYPE_CHECKING:
+    from .engine import Run
 
 
 def _vec(v: tuple[float, float]) -> str:
     return f"({v[0]:g}, {v[1]:g})"
 
 
-def scenario_summary(scn: Scenario) -> Panel:
-    """A panel describing the scenario's bodies and planner settings."""
+def scenario_summary(scn: Scenario, planner: str | None = None) -> Panel:
+    """A panel describing the scenario's bodies and planner settings.
+
+    `planner` is the planner actually used when it differs from the scenario's `planner.kind`
+    (`--planner` given); the panel then says so.
+    """
     p = scn.planner
+    kind = p.kind if planner in (None, p.kind) else f"{planner} (scenario says {p.kind})"
     head = Table.grid(padding=(0, 2))
     head.add_column(style="bold")
     head.add_column()
@@ -28,7 +53,7 @@ def scenario_summary(scn: Scenario) -> Panel:
                  f"r {scn.robot.radius:g}")
     head.add_row("goal", f"{_vec(scn.goal.position)}  v {_vec(scn.goal.velocity)}  "
                  f"tolerance {scn.goal.tolerance:g}")
-    head.add_row("planner", f"{p.kind}  ξ={p.xi:g} η={p.eta:g} n={p.n:g} K_v={p.k_v:g} "
+    head.add_row("planner", f"{kind}  ξ={p.xi:g} η={p.eta:g} n={p.n:g} K_v={p.k_v:g} "
                  f"K'_v={p.k_v_rep:g}")
     head.add_row("sim", f"dt {scn.sim.dt:g} s, at most {scn.sim.max_steps} steps, "
                  f"1 unit = {scn.units.meters_per_unit:g} m")
@@ -61,3 +86,417 @@ def validation_table(results: list[tuple[str, Scenario | None, list[Problem]]]) 
                                        f"  {len(problems)} problem(s)"))
             lines.extend(Text("    " + p.format(), style="red") for p in problems)
     return Group(*lines)
+
+
+# --------------------------------------------------------------------------- run summaries
+
+OUTCOME_STYLE = {"reached": "green", "stuck": "yellow", "timeout": "yellow", "collision": "red"}
+
+#: The `run --json` fields that contracts.md fixes, in order; extras follow them.
+CONTRACT_FIELDS = ("scenario", "planner", "outcome", "steps", "sim_time", "path_length",
+                   "min_clearance", "collisions", "oscillations", "log")
+
+
+def expected_outcome(scn: Scenario, planner: str) -> str | None:
+    """The scenario's `expect` entry for `planner`, or None when it sets none."""
+    value = getattr(scn.expect, planner, None)
+    return None if value is None else str(value)
+
+
+def run_summary(run: Run, log: str | None) -> dict[str, Any]:
+    """The JSON summary of one run (`run --json`, and each item of `compare --json`).
+
+    The contract fields first (contracts.md), then time_to_goal, mean_force,
+    heading_smoothness, reason and `expected` (the scenario's expectation for this planner).
+    """
+    m = run.metrics.to_dict()
+    summary: dict[str, Any] = {
+        "scenario": run.scenario.name,
+        "planner": run.planner,
+        "outcome": m["outcome"],
+        "steps": m["steps"],
+        "sim_time": m["sim_time"],
+        "path_length": m["path_length"],
+        "min_clearance": m["min_clearance"],
+        "collisions": m["collisions"],
+        "oscillations": m["oscillations"],
+        "log": log,
+    }
+    for key in ("time_to_goal", "mean_force", "heading_smoothness", "reason"):
+        summary[key] = m[key]
+    summary["expected"] = expected_outcome(run.scenario, run.planner)
+    return summary
+
+
+def check_verdict(summary: Mapping[str, Any]) -> tuple[bool, Text]:
+    """(passed, message) for `run --check`: passed is False only on a set, unmet expectation."""
+    want, got, who = summary["expected"], summary["outcome"], summary["planner"]
+    where = f"{summary['scenario']}: expect.{who}"
+    if want is None:
+        return True, Text(f"check: {where} is not set; nothing to check (outcome {got})",
+                          style="dim")
+    if want == got:
+        return True, Text.assemble(("✓ check passed: ", "green bold"),
+                                   f"{where} = {want}, outcome {got}")
+    return False, Text.assemble(("✗ check failed: ", "red bold"),
+                                f"{where} = {want}, but the outcome was {got}")
+
+
+# --------------------------------------------------------------------------- sparklines
+
+SPARK_CHARS = "▁▂▃▄▅▆▇█"
+
+Reduce = Literal["mean", "min", "max"]
+_REDUCERS: dict[str, Callable[..., Any]] = {"mean": np.mean, "min": np.min, "max": np.max}
+
+
+def resample(values: Sequence[float] | np.ndarray, width: int,
+             reduce: Reduce = "mean") -> np.ndarray:
+    """`values` squeezed into at most `width` buckets of consecutive samples.
+
+    Each bucket is reduced with `reduce` (mean, min or max) over its finite samples; a bucket
+    with none is NaN. Series no longer than `width` are returned unchanged (as floats).
+    """
+    if width < 1:
+        raise ValueError(f"width must be >= 1, got {width}")
+    a = np.asarray(values, dtype=float).ravel()
+    if a.size <= width:
+        return a.copy()
+    fn = _REDUCERS[reduce]
+    out = np.empty(width)
+    for i, chunk in enumerate(np.array_split(a, width)):
+        finite = chunk[np.isfinite(chunk)]
+        out[i] = fn(finite) if finite.size else math.nan
+    return out
+
+
+def sparkline(values: Sequence[float] | np.ndarray, width: int = 60, *,
+              reduce: Reduce = "mean", lo: float | None = None,
+              hi: float | None = None) -> str:
+    """A one-line unicode chart (▁ lowest … █ highest) of `values`, at most `width` columns.
+
+    Longer series are resampled (see `resample`). The scale runs from `lo` to `hi` (default:
+    the finite minimum and maximum); values outside are clipped, non-finite ones drawn as a
+    space. A constant series is drawn at the bottom. Empty input gives "".
+    """
+    a = resample(values, width, reduce)
+    finite = a[np.isfinite(a)]
+    if finite.size == 0:
+        return " " * a.size
+    lo = float(finite.min()) if lo is None else lo
+    hi = float(finite.max()) if hi is None else hi
+    span = hi - lo
+    top = len(SPARK_CHARS) - 1
+    chars = []
+    for v in a:
+        if not math.isfinite(v):
+            chars.append(" ")
+        elif span <= 0:
+            chars.append(SPARK_CHARS[0])
+        else:
+            level = round((min(max(v, lo), hi) - lo) / span * top)
+            chars.append(SPARK_CHARS[level])
+    return "".join(chars)
+
+
+def _num(v: float | None, unit: str = "", digits: int = 4) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool | int | np.integer):
+        return f"{v}{unit}"
+    if not math.isfinite(v):
+        return str(v)
+    return f"{v:.{digits}g}{unit}"
+
+
+TRACE_MARGIN = 34  # columns the trace needs besides the sparkline (label, range, padding)
+
+
+def trace_width(console_width: int, preferred: int = 60) -> int:
+    """Sparkline width that fits a console `console_width` columns wide (at least 10)."""
+    return max(10, min(preferred, console_width - TRACE_MARGIN))
+
+
+def trace(run: Run, width: int = 60) -> Table:
+    """Sparklines over the run: |F_total| (peak per column), the minimum clearance (lowest
+    per column) and, for the fuzzy planner, the mean fuzzy η over obstacles."""
+    rec = run.record
+    rows: list[tuple[str, np.ndarray, Reduce, str]] = [
+        ("|F_total|", np.hypot(rec.f_total[:, 0], rec.f_total[:, 1]), "max", "")]
+    if rec.clearance.size:
+        rows.append(("min clearance", rec.clearance.min(axis=1), "min", " u"))
+    if run.planner == "fuzzy" and rec.eta.size:
+        rows.append(("mean fuzzy η", rec.eta.mean(axis=1), "mean", ""))
+    n = len(rec)
+    per = max(1, math.ceil(n / width))
+    t_end = float(rec.t[-1]) if n else 0.0
+    table = Table(title="trace", title_justify="left", show_edge=False, box=None,
+                  show_header=False, padding=(0, 1),
+                  caption=(f"t = 0 … {t_end:g} s, {n} samples"
+                           + (f", ≈{per} per column" if per > 1 else "")),
+                  caption_justify="left")
+    table.add_column(style="bold", no_wrap=True, min_width=13)
+    table.add_column(no_wrap=True, style="cyan", min_width=min(width, n))
+    table.add_column(no_wrap=True, style="dim")
+    for label, series, reduce, unit in rows:
+        finite = series[np.isfinite(series)]
+        rng = (f"{_short(float(finite.min()))} … {_short(float(finite.max()))}{unit}"
+               if finite.size else "no data")
+        table.add_row(label, sparkline(series, width, reduce=reduce), rng)
+    return table
+
+
+# --------------------------------------------------------------------------- tables
+
+#: (metric key, label, unit) for the metrics table, in display order.
+METRIC_ROWS = (
+    ("steps", "steps", ""),
+    ("sim_time", "simulated time", " s"),
+    ("time_to_goal", "time to goal", " s"),
+    ("path_length", "path length", " units"),
+    ("min_clearance", "min clearance", " units"),
+    ("collisions", "collisions", ""),
+    ("oscillations", "oscillations", ""),
+    ("mean_force", "mean |F|", ""),
+    ("heading_smoothness", "heading change Σ|Δψ|", " rad"),
+)
+
+
+def _short(v: float | None) -> str:
+    """At most 5 characters for table cells: 4 significant digits, 3 decimals below 1."""
+    if v is None:
+        return "–"
+    if isinstance(v, bool | int | np.integer) or not math.isfinite(v):
+        return str(v)
+    if abs(v) >= 1000:
+        return f"{v:.0f}"
+    return f"{v:.4g}" if abs(v) >= 1 else f"{v:.3f}"
+
+
+def outcome_text(outcome: str | None, reason: str | None = None) -> Text:
+    """The outcome in its colour (reached green, stuck/timeout yellow, collision red)."""
+    name = outcome or "unknown"
+    text = Text(name, style=f"bold {OUTCOME_STYLE.get(name, 'magenta')}")
+    if reason:
+        text.append(f" — {reason}", style="default")
+    return text
+
+
+def metrics_table(metrics: Mapping[str, Any], title: str = "metrics") -> Table:
+    """Metric / value rows for any mapping with Metrics' keys (missing keys are skipped)."""
+    table = Table(title=title, title_justify="left", show_header=False, expand=False)
+    table.add_column(style="bold")
+    table.add_column(justify="right")
+    for key, label, unit in METRIC_ROWS:
+        if key in metrics:
+            table.add_row(label, _num(metrics[key], unit if metrics[key] is not None else ""))
+    return table
+
+
+def run_report(run: Run, log: str | None, width: int = 60) -> Group:
+    """The whole `run` report: scenario header, metrics, coloured outcome, trace, log line."""
+    m = run.metrics
+    parts: list[RenderableType] = [
+        scenario_summary(run.scenario, run.planner),
+        metrics_table(m.to_dict()),
+        Text.assemble(("outcome: ", "bold"), outcome_text(m.outcome, m.reason)),
+        Text(""),
+        trace(run, width),
+        Text(""),
+    ]
+    if log is not None:
+        parts.append(Text.assemble(("log: ", "bold"), log))
+        parts.append(Text(f"     open it in Foxglove, or: fuzzapf inspect {log}", style="dim"))
+    else:
+        parts.append(Text("log: not written (--no-log)", style="dim"))
+    return Group(*parts)
+
+
+# (summary key, column header, best rule, among reached only)
+_COMPARE_COLUMNS: tuple[tuple[str, str, Literal["min", "max"] | None, bool], ...] = (
+    ("steps", "steps", "min", True),
+    ("sim_time", "time", "min", True),
+    ("path_length", "path", "min", True),
+    ("min_clearance", "clear.", "max", False),
+    ("oscillations", "osc.", "min", False),
+    ("heading_smoothness", "Σ|Δψ|", "min", True),
+)
+
+
+def best_values(rows: Sequence[Mapping[str, Any]]) -> dict[str, float]:
+    """Per metric, the best value among `rows` (one scenario's runs).
+
+    Shortest steps/time/path and least heading change among the runs that reached the goal;
+    largest clearance and fewest oscillations among all runs. Metrics with no candidate are
+    left out.
+    """
+    best: dict[str, float] = {}
+    for key, _, rule, reached_only in _COMPARE_COLUMNS:
+        if rule is None:
+            continue
+        vals = [r[key] for r in rows
+                if r.get(key) is not None and (not reached_only or r["outcome"] == "reached")]
+        if vals:
+            best[key] = min(vals) if rule == "min" else max(vals)
+    return best
+
+
+def compare_table(summaries: Iterable[Mapping[str, Any]]) -> Group:
+    """One row per scenario × planner, grouped under each scenario's name; the best value of
+    each metric per scenario in bold green (see `best_values`). Takes `run_summary` dicts in
+    the order given. An `expect` column appears when any scenario sets expectations.
+
+    One small table per scenario (column widths shared, header once), so long scenario
+    names do not cost a column and the table fits an 80-column terminal.
+    """
+    rows = list(summaries)
+    by_scn: dict[str, list[Mapping[str, Any]]] = {}
+    for r in rows:
+        by_scn.setdefault(str(r["scenario"]), []).append(r)
+    with_expect = any(r.get("expected") is not None for r in rows)
+    headers = ["  planner", "outcome"] + (["expect"] if with_expect else [])
+    headers += [header for _, header, _, _ in _COMPARE_COLUMNS]
+
+    groups: list[tuple[str, list[list[Text]]]] = []
+    for scn_name, group in by_scn.items():
+        best = best_values(group)
+        lines: list[list[Text]] = []
+        for r in group:
+            cells = [Text("  " + str(r["planner"])), outcome_text(r["outcome"])]
+            if with_expect:
+                want = r.get("expected")
+                cells.append(Text("") if want is None else Text("✓", style="green")
+                             if want == r["outcome"] else Text(f"✗ {want}", style="red"))
+            for key, _, _, reached_only in _COMPARE_COLUMNS:
+                v = r.get(key)
+                is_best = (key in best and v == best[key]
+                           and (not reached_only or r["outcome"] == "reached"))
+                cells.append(Text(_short(v), style="bold green" if is_best else ""))
+            lines.append(cells)
+        groups.append((scn_name, lines))
+    widths = [max([len(h)] + [c.cell_len for _, lines in groups for row in lines
+                              for c in row[i:i + 1]]) for i, h in enumerate(headers)]
+    n_left = 3 if with_expect else 2
+
+    def table(title: str | None, header: bool) -> Table:
+        t = Table(title=title, title_justify="left", title_style="bold", box=box.SIMPLE_HEAD,
+                  show_header=header, show_edge=False, pad_edge=False, padding=(0, 1, 0, 0))
+        for i, (h, w) in enumerate(zip(headers, widths, strict=True)):
+            t.add_column(h, width=w, no_wrap=True, justify="left" if i < n_left else "right")
+        return t
+
+    planners = list(dict.fromkeys(str(r["planner"]) for r in rows))
+    title = f"{' vs '.join(planners)} on {len(groups)} scenario(s)"
+    parts: list[RenderableType] = [Text(title, style="bold"), table(None, True)]
+    for scn_name, lines in groups:
+        t = table(scn_name, False)
+        for cells in lines:
+            t.add_row(*cells)
+        parts.append(t)
+    parts.append(Text("bold green: best per scenario (steps, time, path, Σ|Δψ|: among the runs "
+                      "that reached); time in s, path and clearance in units, Σ|Δψ| in rad",
+                      style="dim"))
+    return Group(*parts)
+
+
+# --------------------------------------------------------------------------- logs
+
+
+def _time_s(value: Any) -> str:
+    """A log time (seconds of simulated time, as `summarize_log` gives it)."""
+    if isinstance(value, int | float | np.number) and not isinstance(value, bool):
+        return f"{float(value):g} s"
+    return "–" if value is None else str(value)
+
+
+def log_report(info: Mapping[str, Any]) -> Group:
+    """`fuzzapf inspect`: the `log.summarize_log` dict as a header, metrics and topics."""
+    head = Table.grid(padding=(0, 2))
+    head.add_column(style="bold")
+    head.add_column()
+    head.add_row("scenario", str(info.get("scenario") or "–"))
+    head.add_row("planner", str(info.get("planner") or "–"))
+    metrics = info.get("metrics") or {}
+    head.add_row("outcome", outcome_text(info.get("outcome"), metrics.get("reason")))
+    head.add_row("sim clock", f"{_time_s(info.get('start_time'))} … "
+                 f"{_time_s(info.get('end_time'))}")
+    head.add_row("written by", f"fuzzapf {info.get('tool_version') or '?'}")
+    topics = Table("topic", "messages", "schema", title="topics", title_justify="left")
+    topics.columns[1].justify = "right"
+    for name, t in sorted((info.get("topics") or {}).items()):
+        topics.add_row(name, str(t.get("messages", "?")), str(t.get("schema") or "–"))
+    parts: list[RenderableType] = [
+        Panel(head, title=f"[bold]{info.get('path', 'log')}[/bold]", title_align="left")]
+    if metrics:
+        parts.append(metrics_table(metrics))
+    parts.append(topics)
+    return Group(*parts)
+
+
+# --------------------------------------------------------------------------- progress
+
+LONG_RUN_STEPS = 300  # a run's bar appears once it passes this many steps
+
+
+class StepProgress:
+    """A transient progress bar on `console`, drawn only when it is a terminal.
+
+    As a run's `progress=` callback (`bar(step, max_steps)`) it stays invisible until the run
+    passes `after` steps, so short runs print nothing. `advance()` / `describe()` drive it as a
+    job counter (compare). Use it as a context manager so the bar is always removed.
+    """
+
+    def __init__(self, console: Console, label: str, *, total: int | None = None,
+                 after: int = LONG_RUN_STEPS) -> None:
+        self.console, self.label, self.total, self.after = console, label, total, after
+        self._bar: Progress | None = None
+        self._task: TaskID | None = None
+        self.enabled = console.is_terminal and not console.is_dumb_terminal
+
+    def _start(self, total: int | None) -> None:
+        self._bar = Progress(
+            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+            TimeElapsedColumn(), console=self.console, transient=True,
+            redirect_stdout=False, redirect_stderr=False,
+        )
+        self._bar.start()
+        self._task = self._bar.add_task(self.label, total=total)
+
+    def __call__(self, step: int, max_steps: int) -> None:
+        if not self.enabled:
+            return
+        if self._bar is None:
+            if step < self.after:
+                return
+            self._start(max_steps)
+        if step % 10 == 0 and self._bar is not None and self._task is not None:
+            self._bar.update(self._task, completed=step)
+
+    def describe(self, text: str) -> None:
+        """Show what is running now (starts the bar when it has a total)."""
+        if not self.enabled:
+            return
+        if self._bar is None:
+            self._start(self.total)
+        if self._bar is not None and self._task is not None:
+            self._bar.update(self._task, description=text)
+
+    def advance(self, n: int = 1) -> None:
+        if self._bar is not None and self._task is not None:
+            self._bar.update(self._task, advance=n)
+
+    @property
+    def shown(self) -> bool:
+        return self._bar is not None
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+            self._bar = None
+
+    def __enter__(self) -> StepProgress:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()

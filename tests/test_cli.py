@@ -1,0 +1,343 @@
+"""The command line: `run`, `compare`, `inspect`, their JSON contract and exit codes.
+
+Runs go through typer's CliRunner in-process (the `cli` fixture); stdout and stderr are
+separate, so `--json` output is checked to be exactly one JSON document.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import io
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from rich.console import Console
+
+from fuzzapf_cli.planners import planner_names
+from fuzzapf_cli.report import (
+    CONTRACT_FIELDS,
+    SPARK_CHARS,
+    StepProgress,
+    best_values,
+    resample,
+    sparkline,
+)
+
+# Tests that read or write MCAP logs need fuzzapf_cli/log.py (issue 5); skip them cleanly
+# until it exists rather than fail on an ImportError.
+needs_log = pytest.mark.skipif(
+    importlib.util.find_spec("fuzzapf_cli.log") is None,
+    reason="fuzzapf_cli/log.py (MCAP writer/reader) is not written yet",
+)
+
+OUTCOMES = {"reached", "collision", "stuck", "timeout"}
+FAST = "fig4_goal_near_obstacle"  # a bundled scenario that runs in well under a second
+FAST2 = "head_on"
+
+# A straight run to the goal with no obstacles: reaches it in ten steps with any planner.
+OPEN_FIELD = """\
+robot: {{start: [0, 0], velocity: [1, 0]}}
+goal: {{position: [10, 0]}}
+planner: {{kind: fuzzy}}
+{expect}
+"""
+
+
+def _json(result: Any) -> Any:
+    """The single JSON document on stdout (fails if there is anything else there)."""
+    return json.loads(result.stdout)
+
+
+# --------------------------------------------------------------------------- run
+
+
+def test_run_json_has_the_contract_fields_in_order_with_their_types(cli: Callable) -> None:
+    result = cli("run", FAST, "--planner", "fuzzy", "--no-log", "--json")
+    assert result.exit_code == 0, result.stderr
+    s = _json(result)
+    assert tuple(s)[: len(CONTRACT_FIELDS)] == CONTRACT_FIELDS
+    assert s["scenario"] == FAST and s["planner"] == "fuzzy"
+    assert s["outcome"] in OUTCOMES
+    assert isinstance(s["steps"], int) and s["steps"] > 0
+    for key in ("sim_time", "path_length", "min_clearance", "mean_force", "heading_smoothness"):
+        assert isinstance(s[key], float) and math.isfinite(s[key]), key
+    assert isinstance(s["collisions"], int) and isinstance(s["oscillations"], int)
+    assert s["log"] is None
+    assert s["collisions"] == int(s["outcome"] == "collision")
+    assert s["time_to_goal"] == (s["sim_time"] if s["outcome"] == "reached" else None)
+    assert isinstance(s["reason"], str) and s["reason"]
+    assert "expected" in s
+
+
+def test_run_without_a_scenario_runs_the_papers_fig6(cli: Callable) -> None:
+    result = cli("run", "--no-log", "--json")
+    assert result.exit_code == 0, result.stderr
+    assert _json(result)["scenario"] == "fig6_moving"
+
+
+def test_run_text_report_has_outcome_metrics_and_trace(cli: Callable) -> None:
+    result = cli("run", FAST, "--planner", "fuzzy", "--no-log")
+    assert result.exit_code == 0, result.stderr
+    text = result.stdout
+    for fragment in ("outcome:", "path length", "min clearance", "|F_total|", "mean fuzzy η",
+                     "log: not written"):
+        assert fragment in text, fragment
+    assert any(ch in text for ch in SPARK_CHARS)
+
+
+def test_run_traditional_trace_has_no_fuzzy_eta(cli: Callable) -> None:
+    result = cli("run", FAST, "--planner", "traditional", "--no-log")
+    assert result.exit_code == 0, result.stderr
+    assert "mean fuzzy η" not in result.stdout
+
+
+@needs_log
+def test_run_writes_the_log_to_out_and_says_where(cli: Callable, tmp_path: Path) -> None:
+    target = tmp_path / "sub" / "r.mcap"
+    result = cli("run", FAST, "--out", target, "--json")
+    assert result.exit_code == 0, result.stderr
+    assert target.is_file() and target.stat().st_size > 0
+    assert _json(result)["log"] == str(target)
+    assert str(target) in result.stderr  # with --json the log line goes to stderr
+
+    text = cli("run", FAST, "--out", target)
+    assert text.exit_code == 0, text.stderr
+    assert f"log: {target}" in text.stdout.replace("\n", "")
+
+
+@needs_log
+def test_run_default_log_path_is_runs_scenario_planner(
+    cli: Callable, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = cli("run", FAST, "--planner", "traditional", "--json")
+    assert result.exit_code == 0, result.stderr
+    assert _json(result)["log"] == f"runs/{FAST}-traditional.mcap"
+    assert (tmp_path / "runs" / f"{FAST}-traditional.mcap").is_file()
+
+
+def test_check_fails_with_exit_1_on_a_wrong_expectation(
+    cli: Callable, write_scenario: Callable
+) -> None:
+    path = write_scenario(OPEN_FIELD.format(expect="expect: {fuzzy: stuck}"))
+    result = cli("run", path, "--no-log", "--check")
+    assert result.exit_code == 1
+    assert "check failed" in result.stdout and "expect.fuzzy = stuck" in result.stdout
+    assert "reached" in result.stdout
+
+    as_json = cli("run", path, "--no-log", "--check", "--json")
+    assert as_json.exit_code == 1
+    s = _json(as_json)  # stdout stays one JSON document; the verdict is on stderr
+    assert (s["expected"], s["outcome"]) == ("stuck", "reached")
+    assert "check failed" in as_json.stderr
+
+
+def test_check_passes_on_a_met_expectation_and_says_when_there_is_none(
+    cli: Callable, write_scenario: Callable
+) -> None:
+    path = write_scenario(OPEN_FIELD.format(expect="expect: {fuzzy: reached}"))
+    result = cli("run", path, "--no-log", "--check")
+    assert result.exit_code == 0, result.stdout
+    assert "check passed" in result.stdout
+
+    # --planner traditional: the scenario sets no expectation for it
+    other = cli("run", path, "--planner", "traditional", "--no-log", "--check")
+    assert other.exit_code == 0
+    assert "nothing to check" in other.stdout
+
+
+def test_unknown_planner_exits_2_listing_the_choices(cli: Callable) -> None:
+    result = cli("run", FAST, "--planner", "fuzy", "--no-log")
+    assert result.exit_code == 2
+    assert "unknown planner 'fuzy'" in result.stderr
+    assert "did you mean 'fuzzy'" in result.stderr
+    for name in planner_names():
+        assert name in result.stderr
+    assert "Traceback" not in result.stdout + result.stderr
+
+
+def test_out_and_no_log_together_exit_2(cli: Callable, tmp_path: Path) -> None:
+    result = cli("run", FAST, "--out", tmp_path / "x.mcap", "--no-log")
+    assert result.exit_code == 2
+    assert "--no-log" in result.stderr
+
+
+def test_bad_scenario_and_bad_option_exit_2_without_traceback(
+    cli: Callable, write_scenario: Callable
+) -> None:
+    bad = write_scenario("robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nobstacle: []\n")
+    for args in (("run", bad, "--no-log"), ("run", "no_such_scenario"),
+                 ("run", "--bogus"), ("compare", "fuzzy", "--bogus")):
+        result = cli(*args)
+        assert result.exit_code == 2, args
+        assert "Traceback" not in result.stdout + result.stderr
+
+
+@pytest.mark.parametrize("command", ["run", "compare", "inspect", "validate", "schema",
+                                     "scenarios"])
+def test_every_command_help_teaches_with_an_example(cli: Callable, command: str) -> None:
+    result = cli(command, "--help")
+    assert result.exit_code == 0
+    assert "Example:" in result.stdout
+    assert "Usage:" in result.stdout
+
+
+# --------------------------------------------------------------------------- compare
+
+
+def test_compare_vs_sugar_over_two_scenarios_json(cli: Callable) -> None:
+    result = cli("compare", "traditional", "vs", "fuzzy", "--scenario", FAST,
+                 "--scenario", FAST2, "--json", "--no-log")
+    assert result.exit_code == 0, result.stderr
+    results = _json(result)["results"]
+    assert len(results) == 4
+    assert [(r["scenario"], r["planner"]) for r in results] == [
+        (FAST, "traditional"), (FAST, "fuzzy"), (FAST2, "traditional"), (FAST2, "fuzzy")]
+    single = _json(cli("run", FAST, "--planner", "fuzzy", "--no-log", "--json"))
+    assert list(results[1]) == list(single)  # the same summary objects as `run --json`
+    assert results[1] == single
+
+
+def test_compare_text_table_and_unknown_planner(cli: Callable) -> None:
+    result = cli("compare", "traditional", "fuzzy", "-s", FAST, "--no-log")
+    assert result.exit_code == 0, result.stderr
+    for fragment in (FAST, "traditional", "fuzzy", "outcome", "clear."):
+        assert fragment in result.stdout
+    bad = cli("compare", "traditional", "vs", FAST)
+    assert bad.exit_code == 2
+    assert "--scenario" in bad.stderr  # a scenario given as a planner gets a hint
+
+
+@needs_log
+def test_compare_writes_one_log_per_run(
+    cli: Callable, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = cli("compare", "traditional", "vs", "fuzzy", "-s", FAST, "--json")
+    assert result.exit_code == 0, result.stderr
+    logs = [r["log"] for r in _json(result)["results"]]
+    assert logs == [f"runs/{FAST}-traditional.mcap", f"runs/{FAST}-fuzzy.mcap"]
+    assert all((tmp_path / p).is_file() for p in logs)
+
+
+def test_best_values_prefer_runs_that_reached() -> None:
+    rows = [
+        {"outcome": "stuck", "steps": 10, "sim_time": 10.0, "path_length": 5.0,
+         "min_clearance": 9.0, "oscillations": 0, "heading_smoothness": 0.1},
+        {"outcome": "reached", "steps": 50, "sim_time": 50.0, "path_length": 40.0,
+         "min_clearance": 1.0, "oscillations": 3, "heading_smoothness": 2.0},
+        {"outcome": "reached", "steps": 60, "sim_time": 60.0, "path_length": 30.0,
+         "min_clearance": 2.0, "oscillations": 1, "heading_smoothness": 1.0},
+    ]
+    best = best_values(rows)
+    assert best["steps"] == 50 and best["sim_time"] == 50.0  # the stuck run does not count
+    assert best["path_length"] == 30.0 and best["heading_smoothness"] == 1.0
+    assert best["min_clearance"] == 9.0 and best["oscillations"] == 0  # all runs count
+    assert "steps" not in best_values([rows[0]])  # nothing reached: no best time
+
+
+# --------------------------------------------------------------------------- inspect
+
+
+@needs_log
+def test_inspect_a_written_log_json_and_text(cli: Callable, tmp_path: Path) -> None:
+    log = tmp_path / "r.mcap"
+    ran = _json(cli("run", FAST, "--planner", "fuzzy", "--out", log, "--json"))
+    result = cli("inspect", log, "--json")
+    assert result.exit_code == 0, result.stderr
+    info = _json(result)
+    assert info["scenario"] == FAST and info["planner"] == "fuzzy"
+    assert info["outcome"] == ran["outcome"]
+    assert info["metrics"]["steps"] == ran["steps"]
+    assert info["topics"] and all(
+        t["messages"] > 0 and t["schema"] for t in info["topics"].values())
+
+    text = cli("inspect", log)
+    assert text.exit_code == 0, text.stderr
+    for fragment in (FAST, "fuzzy", ran["outcome"], "topics", "messages"):
+        assert fragment in text.stdout
+    assert next(iter(info["topics"])) in text.stdout
+
+
+@needs_log
+def test_inspect_bad_files_exit_2_with_a_message(cli: Callable, tmp_path: Path) -> None:
+    not_mcap = tmp_path / "notes.mcap"
+    not_mcap.write_text("hello, I am not an MCAP file\n", encoding="utf-8")
+    log = tmp_path / "whole.mcap"
+    assert cli("run", FAST, "--out", log, "--json").exit_code == 0
+    truncated = tmp_path / "cut.mcap"
+    truncated.write_bytes(log.read_bytes()[: log.stat().st_size // 2])
+    for path in (tmp_path / "missing.mcap", not_mcap, truncated):
+        result = cli("inspect", path)
+        assert result.exit_code == 2, path
+        assert path.name in result.stderr
+        assert "Traceback" not in result.stdout + result.stderr
+        assert result.stdout == ""
+
+
+# --------------------------------------------------------------------------- sparklines
+
+
+def test_sparkline_maps_lowest_and_highest_to_the_end_characters() -> None:
+    assert sparkline([0, 1, 2, 3, 4, 5, 6, 7]) == SPARK_CHARS
+    assert sparkline([5, 0, 10]) == SPARK_CHARS[4] + SPARK_CHARS[0] + SPARK_CHARS[-1]
+
+
+def test_sparkline_edge_cases() -> None:
+    assert sparkline([]) == ""
+    assert sparkline([3.0, 3.0, 3.0]) == SPARK_CHARS[0] * 3  # constant: bottom row
+    assert sparkline([1.0, math.nan, 2.0]) == SPARK_CHARS[0] + " " + SPARK_CHARS[-1]
+    assert sparkline([math.inf, math.nan]) == "  "
+    # fixed scale: values outside are clipped
+    assert sparkline([-5.0, 0.5, 99.0], lo=0.0, hi=1.0) == (
+        SPARK_CHARS[0] + SPARK_CHARS[4] + SPARK_CHARS[-1])
+
+
+def test_sparkline_resamples_long_series_to_the_width() -> None:
+    values = np.sin(np.linspace(0, 6 * math.pi, 1000))
+    line = sparkline(values, width=60)
+    assert len(line) == 60 and set(line) <= set(SPARK_CHARS)
+    assert len(sparkline(range(10), width=60)) == 10  # short series: one column per sample
+    with pytest.raises(ValueError):
+        sparkline([1, 2], width=0)
+
+
+def test_resample_reducers_keep_dips_and_peaks() -> None:
+    series = np.ones(100)
+    series[37] = -1.0  # one deep dip
+    series[71] = 5.0  # one spike
+    lows, highs, means = (resample(series, 10, r) for r in ("min", "max", "mean"))
+    assert lows.shape == (10,) and lows[3] == -1.0 and lows.min() == -1.0
+    assert highs[7] == 5.0
+    assert means[3] == pytest.approx(0.8)
+    assert np.array_equal(resample([1, 2, 3], 10), [1.0, 2.0, 3.0])
+
+
+# --------------------------------------------------------------------------- progress
+
+
+def test_progress_bar_only_on_a_terminal_and_only_for_long_runs() -> None:
+    buf = io.StringIO()
+    term = Console(file=buf, force_terminal=True, width=80)
+    with StepProgress(term, "demo", after=300) as bar:
+        for step in range(200):
+            bar(step, 1000)
+        assert not bar.shown  # a short run draws nothing
+        for step in range(200, 400):
+            bar(step, 1000)
+        assert bar.shown
+    assert not bar.shown  # removed on exit
+    assert "demo" in buf.getvalue()
+
+    quiet = io.StringIO()
+    with StepProgress(Console(file=quiet, force_terminal=False), "demo", after=0) as bar:
+        for step in range(500):
+            bar(step, 1000)
+        bar.describe("x")
+        assert not bar.shown
+    assert quiet.getvalue() == ""
