@@ -202,8 +202,9 @@ def scenarios(as_json: JsonOpt = False) -> None:
     Example: [bold]fuzzapf run fig5_narrow_channel[/bold]
     """
     rows = []
-    for name, path in bundled_scenarios().items():
-        scn = load_scenario(path)
+    with _user_errors():
+        loaded = {name: (path, load_scenario(path)) for name, path in bundled_scenarios().items()}
+    for name, (path, scn) in loaded.items():
         rows.append({"name": name, "description": scn.description, "path": str(path),
                      "obstacles": len(scn.obstacles), "expect": scn.expect.model_dump()})
     if as_json:

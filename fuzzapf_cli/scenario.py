@@ -234,6 +234,9 @@ class ControllerSpec(_Model):
         rows, cols = (len(v.sets) for v in self.inputs)
         names = [s.name for s in self.output.sets]
         problems: list[tuple[tuple[str | int, ...], str]] = []
+        if self.output.period is not None:
+            problems.append((("output", "period"), "an output universe cannot be periodic: the "
+                             "centroid is taken over a straight interval"))
         if len(self.rules) != rows:
             problems.append(
                 (("rules",), f"needs {rows} rows (one per set of {self.inputs[0].name!r}), "
@@ -274,7 +277,7 @@ def _deep_merge(base: Any, override: Any) -> Any:
 class FuzzyConfig(_Model):
     """The two controllers. Keys given in a scenario replace the paper's (lists wholesale)."""
 
-    resolution: Annotated[int, Field(strict=True, ge=11)] = Field(
+    resolution: Annotated[int, Field(strict=True, ge=11, le=100_001)] = Field(
         description="Samples of each output universe for the centroid."
     )
     eta: ControllerSpec = Field(description="Controller 1: (d, theta) -> eta. Table 1.")

@@ -55,6 +55,10 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("periodic-output", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
+     "        period: 6.28\n", 7, "planner.fuzzy.eta.output.period", "cannot be periodic"),
+    ("huge-resolution", MINIMAL + "planner:\n  fuzzy: {resolution: 10000000}\n", 4,
+     "planner.fuzzy.resolution", "must be <="),
     ("not-a-mapping", "- 1\n- 2\n", 1, "", "mapping"),
     ("missing-goal", "robot: {start: [0, 0]}\n", 1, "goal", "required key is missing"),
     ("unordered-schedule", MINIMAL + "obstacles:\n  - position: [5, 5]\n    velocity_schedule:\n"
