@@ -33,7 +33,8 @@ class Record:
     """Per-step arrays; row i is time t_i = i·dt. k = number of obstacles.
 
     Positions/velocities in scenario units (units/s); forces and gains as the planner
-    computes them (force-law units of planner.length_unit, docs/model.md); d in metres, theta in radians.
+    computes them (force-law units of planner.length_unit, docs/model.md); d in metres,
+    theta in radians.
     """
 
     t: FloatArray  # (N,)
@@ -116,7 +117,7 @@ class _Velocities:
 
     def at(self, t: float, current: FloatArray) -> FloatArray:
         """Velocities in force at time t (applying any changes up to t)."""
-        # A change at t_c takes effect at the first step with t >= t_c (1e-9 s tolerance for rounding).
+        # A change at t_c applies from the first step with t >= t_c (1e-9 s for rounding).
         while self.next < len(self.times) and self.times[self.next] <= t + 1e-9:
             current[self.who[self.next]] = self.vel[self.next]
             self.next += 1

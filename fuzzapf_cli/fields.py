@@ -1,8 +1,8 @@
 """Force laws of the (dynamic fuzzy) artificial potential field method.
 
 Pure, vectorised numpy implementations of eqs (1)-(10) of the paper, in the corrected forms of
-``paper-notes.md``. Every function is unit-agnostic (the engine passes force-law units, `planner.length_unit` metres each) and broadcasts
-over optional leading batch dimensions ``...``:
+``paper-notes.md``. Every function is unit-agnostic (the engine passes force-law units of
+``planner.length_unit`` metres each) and broadcasts over optional leading batch dimensions ``...``:
 
 * robot quantities (position ``x``, velocity ``v``, goal, goal velocity): ``(..., 2)``;
 * obstacle positions / velocities and per-obstacle force vectors: ``(..., k, 2)``;

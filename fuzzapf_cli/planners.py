@@ -1,9 +1,9 @@
 """The three planners: traditional, improved and fuzzy APF, composed from the force laws.
 
-A planner maps the world as the robot sees it (`World`, lengths in force-law units of `planner.length_unit` metres) to the forces on
-the robot (`Forces`). Planners are registered by name (`@register("fuzzy")`); `make_planner`
-builds one from a scenario's `planner` section. All arrays broadcast over leading batch
-dimensions, so many episodes can be advanced in lockstep.
+A planner maps the world as the robot sees it (`World`, lengths in force-law units of
+`planner.length_unit` metres) to the forces on the robot (`Forces`). Planners are registered
+by name (`@register("fuzzy")`); `make_planner` builds one from a scenario's `planner` section.
+All arrays broadcast over leading batch dimensions, so many episodes can advance in lockstep.
 """
 
 from __future__ import annotations
