@@ -1,0 +1,523 @@
+"""MCAP logs (fuzzapf_cli/log.py) and golden per-step records (tests/golden/).
+
+Golden files are regenerated with `python tests/golden/regenerate.py` after an intended
+change of the model; see that script and docs/log.md.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from collections.abc import Callable
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+from fuzzapf_cli import __version__
+from fuzzapf_cli import log as fzlog
+from fuzzapf_cli.engine import Record, Run, simulate
+from fuzzapf_cli.log import (
+    CHANNELS,
+    FIELD_TOPICS,
+    LogError,
+    read_log,
+    summarize_log,
+    write_run,
+)
+from fuzzapf_cli.scenario import (
+    PLANNER_KINDS,
+    bundled_scenarios,
+    load_scenario,
+    parse_scenario,
+    resolve_scenario,
+)
+
+GOLDEN_DIR = Path(__file__).parent / "golden"
+RTOL = 1e-9
+ATOL = 1e-12  # for values that are 0 in one run and ~1e-17 in another
+
+
+def _load_regenerate() -> Any:
+    spec = importlib.util.spec_from_file_location("golden_regenerate",
+                                                  GOLDEN_DIR / "regenerate.py")
+    assert spec and spec.loader
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+golden = _load_regenerate()
+
+
+@cache
+def _run(name: str, planner: str | None = None) -> Run:
+    return simulate(load_scenario(resolve_scenario(name)), planner)
+
+
+NO_OBSTACLES = """
+name: open_field
+sim: {dt: 0.5, max_steps: 200}
+robot: {start: [0, 0], velocity: [1, 0]}
+goal: {position: [10, 5]}
+"""
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[str, Run]:
+    return {
+        "static": _run("fig4_goal_near_obstacle", "fuzzy"),
+        "moving": _run("fig6_moving", "fuzzy"),
+        "no_obstacles": simulate(parse_scenario(NO_OBSTACLES), "improved"),
+    }
+
+
+@pytest.fixture(scope="module")
+def logs(runs: dict[str, Run], tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("logs")
+    return {key: write_run(run, d / f"{key}.mcap") for key, run in runs.items()}
+
+
+def _messages(path: Path) -> list[tuple[str, str, bytes, bytes, int, int]]:
+    """(topic, schema name, schema data, message data, log_time, sequence) in log order."""
+    with path.open("rb") as f:
+        return [(ch.topic, sc.name, sc.data, m.data, m.log_time, m.sequence)
+                for sc, ch, m in make_reader(f).iter_messages()]
+
+
+# --------------------------------------------------------------------------- round trip
+
+
+def test_every_record_field_has_a_topic() -> None:
+    # A field the lead adds to Record must get a place in the log (and in its schema).
+    assert set(Record.FIELDS) - set(FIELD_TOPICS) == set(), "add it to log.FIELD_TOPICS"
+    assert set(FIELD_TOPICS) - set(Record.FIELDS) == set(), "stale entry in FIELD_TOPICS"
+
+
+@pytest.mark.parametrize("key", ["static", "moving", "no_obstacles"])
+def test_round_trip_gives_the_engines_arrays(key: str, runs: dict[str, Run],
+                                             logs: dict[str, Path]) -> None:
+    run, logged = runs[key], read_log(logs[key])
+    want, got = run.record.arrays(), logged.record.arrays()
+    assert list(got) == list(Record.FIELDS)
+    assert logged.missing_fields == ()
+    for name in Record.FIELDS:
+        assert got[name].dtype == np.float64, name
+        assert got[name].shape == want[name].shape, name
+        assert np.array_equal(got[name], want[name]), name  # exact: repr round-trips
+    assert logged.metrics == run.metrics.to_dict()
+    assert logged.scenario_name == run.scenario.name
+    assert logged.planner == run.planner
+    assert logged.tool_version == __version__
+    assert logged.scenario() == run.scenario  # the logged YAML reproduces the run
+
+
+def test_moving_scenario_really_moves(runs: dict[str, Run]) -> None:
+    obs = runs["moving"].record.obstacles
+    assert not np.array_equal(obs[0], obs[-1])
+    assert np.array_equal(runs["static"].record.obstacles[0], runs["static"].record.obstacles[-1])
+
+
+def test_metadata_and_attachment(runs: dict[str, Run], logs: dict[str, Path]) -> None:
+    run = runs["moving"]
+    with logs["moving"].open("rb") as f:
+        reader = make_reader(f)
+        header = reader.get_header()
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+        attachments = list(reader.iter_attachments())
+    assert header.library == f"fuzzapf {__version__}"  # no mcap version string
+    ours = meta["fuzzapf"]
+    assert ours["scenario"] == "fig6_moving"
+    assert ours["planner"] == "fuzzy"
+    assert ours["tool_version"] == __version__
+    assert ours["outcome"] == run.metrics.outcome
+    assert ours["format"] == fzlog.FORMAT
+    assert int(ours["steps"]) == run.metrics.steps
+    [att] = attachments
+    assert att.name == "scenario.yaml" and att.media_type == "application/yaml"
+    assert (att.create_time, att.log_time) == (0, 0)  # no wall clock
+    assert att.data.decode() == meta["scenario"]["yaml"]
+    assert parse_scenario(att.data.decode()) == run.scenario
+
+
+# --------------------------------------------------------------------------- determinism
+
+
+def test_reruns_are_byte_identical(tmp_path: Path) -> None:
+    scn = load_scenario(resolve_scenario("fig6_moving"))
+    a = write_run(simulate(scn, "fuzzy"), tmp_path / "a.mcap")
+    b = write_run(simulate(scn, "fuzzy"), tmp_path / "sub" / "b.mcap")  # creates the folder
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_block_size_does_not_change_the_bytes(runs: dict[str, Run], tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    # Long runs are converted to text in blocks of steps; the blocks must not show.
+    a = write_run(runs["static"], tmp_path / "a.mcap")
+    monkeypatch.setattr(fzlog, "BLOCK", 7)
+    b = write_run(runs["static"], tmp_path / "b.mcap")
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_times_are_the_simulation_clock(runs: dict[str, Run], logs: dict[str, Path]) -> None:
+    run = runs["no_obstacles"]  # dt = 0.5: fractional seconds
+    ns = {round(t * 1e9) for t in run.record.t}
+    for topic, _, _, data, log_time, seq in _messages(logs["no_obstacles"]):
+        assert log_time in ns
+        if topic == "/state":
+            assert log_time == round(run.record.t[seq] * 1e9)
+            assert json.loads(data)["t"] == run.record.t[seq]
+        if topic == "/robot/pose":
+            ts = json.loads(data)["timestamp"]
+            assert ts["sec"] * 10**9 + ts["nsec"] == log_time
+
+
+# --------------------------------------------------------------------------- atomicity
+
+
+def _failing_add_message(monkeypatch: pytest.MonkeyPatch, after: int) -> None:
+    real = Writer.add_message
+    calls = {"n": 0}
+
+    def add_message(self: Writer, *args: Any, **kwargs: Any) -> None:
+        calls["n"] += 1
+        if calls["n"] > after:
+            raise RuntimeError("disk on fire")
+        real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Writer, "add_message", add_message)
+
+
+def test_failed_write_leaves_nothing(runs: dict[str, Run], tmp_path: Path,
+                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    _failing_add_message(monkeypatch, after=100)
+    target = tmp_path / "out" / "run.mcap"
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        write_run(runs["static"], target)
+    assert not target.exists()
+    assert list(target.parent.iterdir()) == []  # no temp file either
+
+
+def test_failed_write_keeps_the_old_log(runs: dict[str, Run], tmp_path: Path,
+                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    target = write_run(runs["static"], tmp_path / "run.mcap")
+    before = target.read_bytes()
+    _failing_add_message(monkeypatch, after=10)
+    with pytest.raises(RuntimeError):
+        write_run(runs["moving"], target)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"]
+
+
+def test_interrupt_leaves_no_temp_file(runs: dict[str, Run], tmp_path: Path,
+                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    def interrupted(*args: Any, **kwargs: Any) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Writer, "finish", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_run(runs["static"], tmp_path / "run.mcap")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_non_finite_record_is_refused_before_writing(runs: dict[str, Run],
+                                                     tmp_path: Path) -> None:
+    run = runs["static"]
+    arrays = {k: v.copy() for k, v in run.record.arrays().items()}
+    arrays["eta"][7, 0] = math.nan
+    bad = Run(run.scenario, run.planner, Record(**arrays), run.metrics)
+    with pytest.raises(ValueError, match=r"Record\.eta is not finite at step 7"):
+        write_run(bad, tmp_path / "bad.mcap")
+    assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- content
+
+
+@cache
+def _validator(schema_data: bytes) -> jsonschema.protocols.Validator:
+    schema = json.loads(schema_data)
+    cls = jsonschema.validators.validator_for(schema, default=jsonschema.Draft202012Validator)
+    cls.check_schema(schema)
+    return cls(schema)
+
+
+@pytest.mark.parametrize("key", ["static", "no_obstacles"])
+def test_every_message_matches_its_schema(key: str, logs: dict[str, Path]) -> None:
+    seen = set()
+    for topic, schema_name, schema_data, data, _, _ in _messages(logs[key]):
+        seen.add(topic)
+        assert schema_name == CHANNELS[topic][0]
+        text = data.decode()
+        msg = json.loads(text)
+        errors = sorted(_validator(schema_data).iter_errors(msg), key=str)
+        assert not errors, f"{topic}: {errors[0].message} at {list(errors[0].absolute_path)}"
+        # Canonical JSON: sorted keys, no spaces (the hand-built templates must agree).
+        assert text == json.dumps(msg, sort_keys=True, separators=(",", ":")), topic
+    assert seen == set(CHANNELS)
+
+
+def test_shipped_schemas() -> None:
+    for topic, (name, _) in CHANNELS.items():
+        schema = json.loads(fzlog.schema_bytes(topic))
+        assert schema["title"] == name
+        if name.startswith("fuzzapf."):
+            jsonschema.Draft202012Validator.check_schema(schema)
+            assert schema["additionalProperties"] is False
+            assert set(schema["required"]) == set(schema["properties"])
+    shared = Path(__file__).parents[2] / "shared" / "foxglove-jsonschema"
+    pkg = Path(fzlog.__file__).parent / "schemas" / "foxglove"
+    assert (pkg / "LICENSE").is_file()
+    if shared.is_dir():  # copied unchanged
+        for f in pkg.glob("*.json"):
+            assert f.read_bytes() == (shared / f.name).read_bytes(), f.name
+
+
+def test_plot_paths_address_numbers(runs: dict[str, Run], logs: dict[str, Path]) -> None:
+    run = runs["moving"]
+    by_topic: dict[str, list[dict[str, Any]]] = {}
+    for topic, _, _, data, _, _ in _messages(logs["moving"]):
+        by_topic.setdefault(topic, []).append(json.loads(data))
+    i = 42
+    assert by_topic["/forces"][i]["total"]["x"] == run.record.f_total[i, 0]  # /forces.total.x
+    assert by_topic["/fuzzy"][i]["eta"][0] == run.record.eta[i, 0]  # /fuzzy.eta[0]
+    assert by_topic["/state"][i]["clearance"][0] == run.record.clearance[i, 0]
+    rep_sum = by_topic["/forces"][i]["rep_sum"]
+    assert rep_sum["x"] == pytest.approx(run.record.f_rep[i, :, 0].sum())
+    [summary] = by_topic["/summary"]
+    assert summary["metrics"] == run.metrics.to_dict()
+
+
+def test_scene_content(runs: dict[str, Run], logs: dict[str, Path]) -> None:
+    run = runs["moving"]
+    scenes = [json.loads(d) for t, _, _, d, _, _ in _messages(logs["moving"]) if t == "/scene"]
+    assert len(scenes) == len(run.record)
+    ids = [e["id"] for e in scenes[0]["entities"]]
+    assert ids == ["robot", "goal", "obstacle/0", "obstacle/1", "obstacle/2", "forces"]
+    last = {e["id"]: e for e in scenes[-1]["entities"]}
+    assert {e["frame_id"] for e in last.values()} == {fzlog.FRAME}
+    pos = last["robot"]["cylinders"][0]["pose"]["position"]
+    assert (pos["x"], pos["y"]) == tuple(run.record.robot[-1])
+    body = last["obstacle/1"]["cylinders"][1]
+    assert body["size"]["x"] == 2 * run.scenario.obstacles[1].radius
+    assert body["pose"]["position"]["x"] == run.record.obstacles[-1, 1, 0]
+    influence = last["obstacle/1"]["cylinders"][0]
+    assert influence["color"]["a"] < 0.5  # translucent
+    ob = run.scenario.obstacles[1]
+    assert influence["size"]["x"] == 2 * (ob.radius + ob.influence)
+    scale, max_len = fzlog.force_arrow_scale(run)
+    rec = run.record
+    forces = (rec.f_att[-1], rec.f_rep[-1].sum(axis=0), rec.f_total[-1])
+    for arrow, f in zip(last["forces"]["arrows"], forces, strict=True):
+        length = arrow["shaft_length"] + arrow["head_length"]
+        assert length == pytest.approx(min(math.hypot(*f) * scale, max_len), abs=1e-5)
+        assert arrow["shaft_length"] >= 0.0
+        q = arrow["pose"]["orientation"]
+        yaw = 2 * math.atan2(q["z"], q["w"])
+        assert math.cos(yaw - math.atan2(f[1], f[0])) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_path_topic_is_decimated(runs: dict[str, Run], logs: dict[str, Path]) -> None:
+    run = runs["moving"]
+    n = len(run.record)
+    paths = [(seq, json.loads(d)) for t, _, _, d, _, seq in _messages(logs["moving"])
+             if t == "/robot/path"]
+    assert len(paths) <= n / 10 + 2  # far fewer than steps
+    assert paths[-1][0] == n - 1  # the last step has the whole trail
+    for _, p in paths:
+        assert len(p["poses"]) <= fzlog.PATH_MAX_POSES + 1
+    end = paths[-1][1]["poses"][-1]["position"]
+    assert (end["x"], end["y"]) == tuple(run.record.robot[-1])
+    start = paths[-1][1]["poses"][0]["position"]
+    assert (start["x"], start["y"]) == tuple(run.record.robot[0])
+
+
+def test_path_steps_bounds() -> None:
+    for n in (1, 2, 9, 11, 571, 2001, 100_001):
+        steps, stride = fzlog.path_steps(n)
+        assert steps[0] == 0 and steps[-1] == n - 1
+        assert len(steps) <= max(fzlog.PATH_MESSAGES, n / fzlog.PATH_MIN_EVERY) + 2
+        assert math.ceil(n / stride) <= fzlog.PATH_MAX_POSES
+
+
+# --------------------------------------------------------------------------- inspect
+
+
+def test_summarize_log(runs: dict[str, Run], logs: dict[str, Path]) -> None:
+    run = runs["moving"]
+    s = summarize_log(logs["moving"])
+    assert set(s) == {"path", "scenario", "planner", "outcome", "metrics", "topics",
+                      "tool_version", "start_time", "end_time"}
+    assert s["path"] == str(logs["moving"])
+    assert (s["scenario"], s["planner"], s["outcome"]) == ("fig6_moving", "fuzzy",
+                                                           run.metrics.outcome)
+    assert s["metrics"] == run.metrics.to_dict()
+    assert s["tool_version"] == __version__
+    assert s["start_time"] == 0.0 and s["end_time"] == run.metrics.sim_time
+    assert list(s["topics"]) == list(CHANNELS)
+    n = len(run.record)
+    for topic in ("/scene", "/tf", "/robot/pose", "/state", "/forces", "/fuzzy"):
+        assert s["topics"][topic]["messages"] == n
+    assert s["topics"]["/summary"] == {"messages": 1, "schema": "fuzzapf.Summary"}
+    assert s["topics"]["/scene"]["schema"] == "foxglove.SceneUpdate"
+    json.dumps(s, allow_nan=False)  # `inspect --json` prints it as is
+    assert read_log(logs["moving"]).topics["/scene"] == {"message_count": n,
+                                                         "schema": "foxglove.SceneUpdate"}
+
+
+# --------------------------------------------------------------------------- bad files
+
+READERS: list[Callable[[Path], object]] = [read_log, summarize_log]
+
+
+@pytest.mark.parametrize("reader", READERS, ids=["read_log", "summarize_log"])
+def test_missing_file(reader: Callable[[Path], object], tmp_path: Path) -> None:
+    p = tmp_path / "nope.mcap"
+    with pytest.raises(LogError, match="no such file") as err:
+        reader(p)
+    assert str(p) in str(err.value)
+
+
+@pytest.mark.parametrize("reader", READERS, ids=["read_log", "summarize_log"])
+def test_directory(reader: Callable[[Path], object], tmp_path: Path) -> None:
+    with pytest.raises(LogError, match="is a directory"):
+        reader(tmp_path)
+
+
+@pytest.mark.parametrize("reader", READERS, ids=["read_log", "summarize_log"])
+@pytest.mark.parametrize("content", [b"name: not a log\n", b"", b"\x89MCAP"])
+def test_not_mcap(reader: Callable[[Path], object], content: bytes, tmp_path: Path) -> None:
+    p = tmp_path / "scenario.yaml"
+    p.write_bytes(content)
+    with pytest.raises(LogError, match="not an MCAP file") as err:
+        reader(p)
+    assert str(p) in str(err.value)
+
+
+@pytest.mark.parametrize("reader", READERS, ids=["read_log", "summarize_log"])
+def test_truncated(reader: Callable[[Path], object], logs: dict[str, Path],
+                   tmp_path: Path) -> None:
+    data = logs["static"].read_bytes()
+    p = tmp_path / "cut.mcap"
+    p.write_bytes(data[: len(data) // 2])
+    with pytest.raises(LogError, match="truncated") as err:
+        reader(p)
+    assert str(p) in str(err.value)
+
+
+def test_corrupt_chunk(logs: dict[str, Path], tmp_path: Path) -> None:
+    with logs["static"].open("rb") as f:
+        chunk = make_reader(f).get_summary().chunk_indexes[0]
+    data = bytearray(logs["static"].read_bytes())
+    mid = chunk.chunk_start_offset + chunk.chunk_length // 2
+    data[mid:mid + 64] = bytes(64)  # zero a stretch inside the compressed messages
+    p = tmp_path / "corrupt.mcap"
+    p.write_bytes(bytes(data))
+    with pytest.raises(LogError, match="corrupt") as err:
+        read_log(p)
+    assert str(p) in str(err.value)
+
+
+def test_foreign_mcap(tmp_path: Path) -> None:
+    p = tmp_path / "other.mcap"
+    with p.open("wb") as f:
+        w = Writer(f)
+        w.start(library="someone else")
+        sid = w.register_schema("x", "jsonschema", b"{}")
+        cid = w.register_channel("/x", "json", sid)
+        w.add_message(cid, 5, b"{}", 5)
+        w.finish()
+    with pytest.raises(LogError, match="not a fuzzapf log"):
+        read_log(p)
+    s = summarize_log(p)  # inspect still lists what is there
+    assert s["scenario"] is None and s["metrics"] is None
+    assert s["topics"] == {"/x": {"messages": 1, "schema": "x"}}
+
+
+# --------------------------------------------------------------------------- golden
+
+
+def first_divergence(want: dict[str, np.ndarray], got: dict[str, np.ndarray]) -> str | None:
+    """None if the common steps agree within RTOL, else where and how they first differ."""
+    fields = [f for f in Record.FIELDS if f in want and f in got]
+    n = min(len(want["t"]), len(got["t"]))
+    worst: tuple[int, str, tuple[int, ...], float, float] | None = None
+    for f in fields:
+        a, b = want[f][:n], got[f][:n]
+        if a.shape[1:] != b.shape[1:]:
+            return f"field {f!r} has shape {b.shape[1:]} per step, golden {a.shape[1:]}"
+        bad = ~np.isclose(b, a, rtol=RTOL, atol=ATOL)
+        if bad.any():
+            idx = tuple(int(i) for i in np.argwhere(bad)[0])
+            if worst is None or idx[0] < worst[0]:
+                worst = (idx[0], f, idx[1:], float(a[idx]), float(b[idx]))
+    if worst is None:
+        return None
+    step, f, sub, a_val, b_val = worst
+    where = f"{f}{list(sub)}" if sub else f
+    rel = abs(b_val - a_val) / max(abs(a_val), 1e-300)
+    return (f"first divergence at step {step} (t = {got['t'][step]:g} s), field {where}: "
+            f"golden {a_val!r}, now {b_val!r} (relative difference {rel:.3g})")
+
+
+def golden_failure(meta: dict[str, Any], want: dict[str, np.ndarray], run: Run) -> str | None:
+    got = run.record.arrays()
+    problems = []
+    if len(want["t"]) != len(got["t"]):
+        problems.append(f"step counts differ: golden {len(want['t']) - 1} steps "
+                        f"({meta['outcome']}), now {len(got['t']) - 1} ({run.metrics.outcome})")
+    elif meta["outcome"] != run.metrics.outcome:
+        problems.append(f"outcome: golden {meta['outcome']}, now {run.metrics.outcome}")
+    diverged = first_divergence(want, got)
+    if diverged:
+        problems.append(diverged)
+    if not problems:
+        return None
+    if meta.get("scenario_sha256") != golden.scenario_hash(run.scenario):
+        problems.append("note: the scenario itself changed since the golden file was written")
+    return "; ".join(problems)
+
+
+GOLDEN_CASES = [(s, p) for s in bundled_scenarios() for p in PLANNER_KINDS]
+
+
+@pytest.mark.parametrize(("scenario", "planner"), GOLDEN_CASES,
+                         ids=[f"{s}-{p}" for s, p in GOLDEN_CASES])
+def test_golden(scenario: str, planner: str) -> None:
+    path = golden.golden_path(scenario, planner)
+    assert path.exists(), f"no golden file {path.name}; run `{golden.COMMAND}`"
+    meta, want = golden.load(path)
+    failure = golden_failure(meta, want, _run(scenario, planner))
+    assert failure is None, (
+        f"{scenario}/{planner}: {failure}.\nIf this change of the model is intended, "
+        f"regenerate the golden files with `{golden.COMMAND}` and commit them with it.")
+
+
+def test_golden_comparison_reports_first_step_and_field() -> None:
+    run = _run("head_on", "fuzzy")
+    want = {k: v.copy() for k, v in run.record.arrays().items()}
+    meta = golden.meta_of(run)
+    assert golden_failure(meta, want, run) is None
+    want["theta"][12, 0] *= 1 + 1e-6
+    want["robot"][30, 1] += 1.0
+    msg = golden_failure(meta, want, run)
+    assert msg is not None and "step 12" in msg and "theta[0]" in msg
+    want["theta"][12, 0] = run.record.theta[12, 0] * (1 + 1e-11)  # within tolerance
+    msg = golden_failure(meta, want, run)
+    assert msg is not None and "step 30" in msg and "robot[1]" in msg
+    short = {k: v[:20] for k, v in run.record.arrays().items()}
+    msg = golden_failure(meta, short, run)
+    assert msg is not None and "step counts differ: golden 19 steps" in msg
+
+
+def test_no_stale_golden_files_and_small_total() -> None:
+    wanted = {golden.golden_path(s, p).name for s, p in GOLDEN_CASES}
+    present = {p.name for p in GOLDEN_DIR.glob("*.npz")}
+    assert present - wanted == set(), f"stale golden files; run `{golden.COMMAND}`"
+    assert sum(p.stat().st_size for p in GOLDEN_DIR.glob("*.npz")) < 2_000_000
