@@ -25,6 +25,7 @@ from .report import (
     StepProgress,
     check_verdict,
     compare_table,
+    fuzzy_report,
     log_report,
     run_report,
     run_summary,
@@ -343,6 +344,12 @@ def compare(
     as_json: Annotated[
         bool, typer.Option("--json", help='Print {"results": \\[summary, ...]} on stdout.')
     ] = False,
+    plot_dir: Annotated[
+        Path | None,
+        typer.Option("--plot", metavar="DIR", file_okay=False,
+                     help="Also write one overlay figure per scenario, DIR/<scenario>.png "
+                     "(needs the plot extra)."),
+    ] = None,
 ) -> None:
     """Run scenarios with several planners and show them side by side.
 
@@ -365,6 +372,7 @@ def compare(
             raise UserError("no scenarios: pass --scenario FILE (no bundled scenarios found)")
         scns = [_load(ref) for ref in refs]
         summaries: list[dict[str, object]] = []
+        by_scn: dict[str, list[Run]] = {}
         jobs = [(scn, name) for scn in scns for name in names]
         with StepProgress(err, "compare", total=len(jobs)) as bar:
             for scn, name in jobs:
@@ -373,7 +381,10 @@ def compare(
                 result = _simulate(scn, name)
                 log = None if no_log else _write_log(result, _log_path(scn, name))
                 summaries.append(run_summary(result, log))
+                if plot_dir is not None:
+                    by_scn.setdefault(scn.name or "scenario", []).append(result)
                 bar.advance()
+        figures = _plot_compare(by_scn, plot_dir) if plot_dir is not None else []
     logs = [str(s["log"]) for s in summaries if s["log"] is not None]
     where = (f"{len(logs)} log(s) written under {Path(logs[0]).parent}/" if logs
              else "no logs written (--no-log)")
@@ -384,6 +395,8 @@ def compare(
     else:
         out.print(compare_table(summaries))
         out.print(where, style="dim", markup=False)
+    for fig in figures:
+        err.print(f"wrote {fig}", markup=False)
 
 
 @_command
@@ -411,6 +424,157 @@ def inspect(
         _print_json(info)
     else:
         out.print(log_report(info))
+
+
+@contextmanager
+def _plot_errors() -> Iterator[None]:
+    """Plot, log and missing-extra problems are user errors (exit 2)."""
+    from .log import LogError
+    from .plot import PlotDependencyError, PlotError
+
+    try:
+        yield
+    except (PlotError, PlotDependencyError, LogError) as exc:
+        raise UserError(str(exc)) from None
+
+
+def _plot_compare(by_scn: dict[str, list[Run]], plot_dir: Path) -> list[Path]:
+    with _plot_errors():
+        from .plot import PlotRun, plot_compare_dir
+
+        runs = {name: [PlotRun.from_run(r) for r in rs] for name, rs in by_scn.items()}
+        return plot_compare_dir(runs, plot_dir)
+
+
+@_command
+def plot(
+    logs: Annotated[list[Path], typer.Argument(metavar="LOG.mcap...",
+                                               help="One log, or several to overlay.")],
+    out_file: Annotated[
+        Path, typer.Option("--out", "-o", metavar="OUT.png|svg|pdf|gif", dir_okay=False,
+                           help="Output file; its suffix picks a figure or an animation.")
+    ],
+    field: Annotated[bool, typer.Option(
+        "--field", help="Draw the planner's potential field and force arrows.")] = False,
+    at: Annotated[float | None, typer.Option(
+        "--at", metavar="T", help="With --field: the time (s) whose obstacles and robot "
+        "are frozen. Default: the first step.")] = None,
+    panels: Annotated[str | None, typer.Option(
+        "--panels", metavar="forces,gains,clearance|none",
+        help="Panels under the path, comma-separated; 'none' for the path alone.")] = None,
+    stride: Annotated[int, typer.Option(
+        "--stride", min=1, help="GIF: draw every N-th step.")] = 1,
+) -> None:
+    """Draw a run like the paper's Figs 4–6: path, obstacles, goal, forces, gains, clearance.
+
+    PNG/SVG/PDF give the path figure (obstacles with their dashed influence range, tracks of
+    moving bodies, □ start/end, ✕ collisions) with panels of |F| , η and K'_v, and clearance
+    over time; several logs are overlaid with a legend. GIF gives an animation. Needs the
+    plot extra: pip install 'fuzzapf[plot]'.
+
+    Example: [bold]fuzzapf plot runs/fig4_goal_near_obstacle-fuzzy.mcap -o fig4.png[/bold]
+    """
+    with _user_errors(), _plot_errors():
+        from .plot import PANELS, load_for_plot, plot_runs
+
+        names = PANELS if panels is None else tuple(
+            p.strip() for p in panels.split(",") if p.strip() and p.strip() != "none")
+        path = plot_runs([load_for_plot(p) for p in logs], out_file, panels=names,
+                         field=field, at=at, stride=stride)
+    err.print(f"wrote {path}", markup=False)
+
+
+fuzzy_app = typer.Typer(
+    help="The fuzzy controllers: sets, rule tables, single evaluations, surfaces.",
+    rich_markup_mode="rich", no_args_is_help=True,
+)
+app.add_typer(fuzzy_app, name="fuzzy")
+
+ScenarioOpt = Annotated[str | None, typer.Option(
+    "--scenario", "-s", metavar="SCENARIO",
+    help="Use this scenario's planner.fuzzy section. Default: the paper's controllers.")]
+
+
+def _controllers(scenario: str | None) -> dict[str, Any]:
+    from .fuzzy import controllers_from_config, paper_controllers
+
+    if scenario is None:
+        return paper_controllers()
+    return controllers_from_config(_load(scenario).planner.fuzzy)
+
+
+@fuzzy_app.command("show")
+def fuzzy_show(scenario: ScenarioOpt = None, as_json: JsonOpt = False) -> None:
+    """Print both controllers: every set with its membership function drawn, and the rule
+    tables (the paper's Tables 1 and 2 by default).
+
+    Example: [bold]fuzzapf fuzzy show --json[/bold]
+    """
+    with _user_errors():
+        ctl = _controllers(scenario)
+    if as_json:
+        _print_json({key: c.to_dict() for key, c in ctl.items()})
+    else:
+        out.print(fuzzy_report(ctl))
+
+
+@fuzzy_app.command("eval")
+def fuzzy_eval(
+    controller: Annotated[str, typer.Argument(metavar="eta|k_v_rep",
+                                              help="Which controller to evaluate.")],
+    d: Annotated[float | None, typer.Option("--d", help="Distance input d (m).")] = None,
+    theta: Annotated[float | None, typer.Option(
+        "--theta", help="Angle input θ (rad), heading to obstacle.")] = None,
+    dv: Annotated[float | None, typer.Option("--dv", help="Velocity input ΔV in [-1, 1].")] = None,
+    scenario: ScenarioOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Evaluate one controller at one point and print the crisp output.
+
+    eta takes --d and --theta; k_v_rep takes --dv and --theta. Inputs outside a universe are
+    clipped to it (θ wraps).
+
+    Example: [bold]fuzzapf fuzzy eval eta --d 0.3 --theta 0.2[/bold]
+    """
+    given = {"d": d, "theta": theta, "dv": dv}
+    with _user_errors():
+        ctl = _controllers(scenario)
+        if controller not in ctl:
+            raise UserError(f"unknown controller {controller!r}; choose one of: "
+                            f"{', '.join(ctl)}")
+        c = ctl[controller]
+        names = c.input_names
+        missing = [n for n in names if given.get(n) is None]
+        if missing:
+            raise UserError(f"{controller} needs " + " and ".join(f"--{n}" for n in names)
+                            + f" (missing: {', '.join('--' + n for n in missing)})")
+        extra = [n for n, v in given.items() if v is not None and n not in names]
+        if extra:
+            raise UserError(f"{controller} does not take {', '.join('--' + n for n in extra)}")
+        value = float(c.evaluate(given[names[0]], given[names[1]]))
+    if as_json:
+        _print_json({"controller": controller, "inputs": {n: given[n] for n in names},
+                     "output": value})
+    else:
+        out.print(f"{c.output_name} = {value:.6g}")
+
+
+@fuzzy_app.command("surface")
+def fuzzy_surface(
+    out_file: Annotated[Path, typer.Option("--out", "-o", metavar="OUT.png|svg",
+                                           dir_okay=False)] = Path("fig3.png"),
+    scenario: ScenarioOpt = None,
+) -> None:
+    """Draw both controllers' input–output surfaces (as the paper's Fig 3) and the membership
+    functions of every variable. Needs the plot extra.
+
+    Example: [bold]fuzzapf fuzzy surface -o fig3.png[/bold]
+    """
+    with _user_errors(), _plot_errors():
+        from .plot import plot_fuzzy_surfaces
+
+        path = plot_fuzzy_surfaces(out_file, _controllers(scenario))
+    err.print(f"wrote {path}", markup=False)
 
 
 # --------------------------------------------------------------------------- entry point

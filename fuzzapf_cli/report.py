@@ -500,3 +500,61 @@ class StepProgress:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.close()
+
+
+# --------------------------------------------------------------------------- fuzzy controllers
+
+
+def _set_params(s: Mapping[str, Any]) -> str:
+    if s["mf"] == "gauss":
+        return f"gauss  mean {s['mean']:.4g}  σ {s['sigma']:.4g}"
+    return f"{s['mf']}  " + " ".join(f"{p:.4g}" for p in s["points"])
+
+
+def _variable_table(var: Mapping[str, Any], mu: np.ndarray, width: int, role: str) -> Table:
+    """One row per set: name, parameters and its membership drawn over the universe."""
+    lo, hi = var["universe"]
+    period = " (periodic)" if var.get("period") else ""
+    table = Table(title=f"{role} [bold]{var['name']}[/bold] ∈ [{lo:.4g}, {hi:.4g}]{period}",
+                  box=box.SIMPLE, title_justify="left", pad_edge=False)
+    table.add_column("set", style="bold")
+    table.add_column("membership function")
+    table.add_column(f"μ over the universe, {lo:.3g} … {hi:.3g}", no_wrap=True)
+    for j, s in enumerate(var["sets"]):
+        table.add_row(s["name"], _set_params(s), sparkline(mu[:, j], width, lo=0.0, hi=1.0))
+    return table
+
+
+def _rule_table(d: Mapping[str, Any]) -> Table:
+    in1, in2 = d["inputs"]
+    table = Table(title=f"rules: {d['output']['name']} for ({in1['name']} rows, "
+                  f"{in2['name']} columns)", box=box.SIMPLE_HEAVY, title_justify="left")
+    table.add_column(f"{in1['name']} \\ {in2['name']}", style="bold")
+    for s in in2["sets"]:
+        table.add_column(s["name"], justify="center")
+    styles = {0: "dim", 1: "", 2: "yellow", 3: "bold red"}
+    out_names = [s["name"] for s in d["output"]["sets"]]
+    for s, row in zip(in1["sets"], d["rules"], strict=True):
+        cells = [Text(c, style=styles.get(out_names.index(c), "")) for c in row]
+        table.add_row(s["name"], *cells)
+    return table
+
+
+def fuzzy_report(controllers: Mapping[str, Any], width: int = 40) -> Group:
+    """Sets (with their membership functions drawn as sparklines) and rule tables."""
+    parts: list[RenderableType] = []
+    for key, ctl in controllers.items():
+        d = ctl.to_dict()
+        parts.append(Text(f"controller {key}: ({', '.join(v['name'] for v in d['inputs'])}) → "
+                          f"{d['output']['name']}   {d['and']} AND, {d['implication']} "
+                          f"implication, {d['aggregation']} aggregation, "
+                          f"{d['defuzzification']} over {d['resolution']} samples",
+                          style="bold cyan"))
+        for i, var in enumerate(d["inputs"]):
+            x = np.linspace(*var["universe"], width)
+            parts.append(_variable_table(var, ctl.membership(i, x), width, f"input {i + 1}"))
+        out = d["output"]
+        y = np.linspace(*out["universe"], width)
+        parts.append(_variable_table(out, ctl.output_membership(y), width, "output"))
+        parts.append(_rule_table(d))
+    return Group(*parts)

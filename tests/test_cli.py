@@ -6,7 +6,6 @@ separate, so `--json` output is checked to be exactly one JSON document.
 
 from __future__ import annotations
 
-import importlib.util
 import io
 import json
 import math
@@ -26,13 +25,6 @@ from fuzzapf_cli.report import (
     best_values,
     resample,
     sparkline,
-)
-
-# Tests that read or write MCAP logs need fuzzapf_cli/log.py (issue 5); skip them cleanly
-# until it exists rather than fail on an ImportError.
-needs_log = pytest.mark.skipif(
-    importlib.util.find_spec("fuzzapf_cli.log") is None,
-    reason="fuzzapf_cli/log.py (MCAP writer/reader) is not written yet",
 )
 
 OUTCOMES = {"reached", "collision", "stuck", "timeout"}
@@ -96,7 +88,6 @@ def test_run_traditional_trace_has_no_fuzzy_eta(cli: Callable) -> None:
     assert "mean fuzzy η" not in result.stdout
 
 
-@needs_log
 def test_run_writes_the_log_to_out_and_says_where(cli: Callable, tmp_path: Path) -> None:
     target = tmp_path / "sub" / "r.mcap"
     result = cli("run", FAST, "--out", target, "--json")
@@ -110,7 +101,6 @@ def test_run_writes_the_log_to_out_and_says_where(cli: Callable, tmp_path: Path)
     assert f"log: {target}" in text.stdout.replace("\n", "")
 
 
-@needs_log
 def test_run_default_log_path_is_runs_scenario_planner(
     cli: Callable, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -213,7 +203,6 @@ def test_compare_text_table_and_unknown_planner(cli: Callable) -> None:
     assert "--scenario" in bad.stderr  # a scenario given as a planner gets a hint
 
 
-@needs_log
 def test_compare_writes_one_log_per_run(
     cli: Callable, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -244,7 +233,6 @@ def test_best_values_prefer_runs_that_reached() -> None:
 # --------------------------------------------------------------------------- inspect
 
 
-@needs_log
 def test_inspect_a_written_log_json_and_text(cli: Callable, tmp_path: Path) -> None:
     log = tmp_path / "r.mcap"
     ran = _json(cli("run", FAST, "--planner", "fuzzy", "--out", log, "--json"))
@@ -264,7 +252,6 @@ def test_inspect_a_written_log_json_and_text(cli: Callable, tmp_path: Path) -> N
     assert next(iter(info["topics"])) in text.stdout
 
 
-@needs_log
 def test_inspect_bad_files_exit_2_with_a_message(cli: Callable, tmp_path: Path) -> None:
     not_mcap = tmp_path / "notes.mcap"
     not_mcap.write_text("hello, I am not an MCAP file\n", encoding="utf-8")
@@ -341,3 +328,82 @@ def test_progress_bar_only_on_a_terminal_and_only_for_long_runs() -> None:
         bar.describe("x")
         assert not bar.shown
     assert quiet.getvalue() == ""
+
+
+# --------------------------------------------------------------------------- fuzzy and plot
+
+
+def test_fuzzy_eval_matches_the_controller(cli):
+    from fuzzapf_cli.fuzzy import paper_controllers
+
+    result = cli("fuzzy", "eval", "eta", "--d", "0.3", "--theta", "0.2", "--json")
+    assert result.exit_code == 0
+    data = json.loads(result.stdout)
+    expected = float(paper_controllers()["eta"].evaluate(0.3, 0.2))
+    assert data == {"controller": "eta", "inputs": {"d": 0.3, "theta": 0.2}, "output": expected}
+    text = cli("fuzzy", "eval", "k_v_rep", "--dv", "0.9", "--theta", "0")
+    assert text.exit_code == 0 and text.stdout.startswith("k_v_rep = ")
+
+
+@pytest.mark.parametrize("args", [
+    ("eta", "--d", "0.3"),                       # missing theta
+    ("eta", "--d", "0.3", "--theta", "0", "--dv", "1"),  # dv is not an input of eta
+    ("zeta", "--d", "0.3", "--theta", "0"),      # unknown controller
+])
+def test_fuzzy_eval_bad_inputs_exit_2(cli, args):
+    result = cli("fuzzy", "eval", *args)
+    assert result.exit_code == 2
+    assert "error:" in result.stderr
+
+
+def test_fuzzy_show_json_is_to_dict_and_text_draws_tables(cli):
+    from fuzzapf_cli.fuzzy import paper_controllers
+
+    data = json.loads(cli("fuzzy", "show", "--json").stdout)
+    assert data == json.loads(json.dumps({k: c.to_dict() for k, c in
+                                          paper_controllers().items()}))
+    text = cli("fuzzy", "show").stdout
+    for word in ("ZD", "NH", "PBV", "LA", "rules: eta", "rules: k_v_rep", "█"):
+        assert word in text
+
+
+def test_fuzzy_show_uses_a_scenario_override(cli, write_scenario):
+    rows = "".join("        - [SA, SA, SA, SA, SA, SA, SA, SA]\n" for _ in range(4))
+    path = write_scenario("robot: {start: [0, 0]}\ngoal: {position: [5, 5]}\n"
+                          "planner:\n  fuzzy:\n    eta:\n      rules:\n" + rows)
+    data = json.loads(cli("fuzzy", "show", "--scenario", str(path), "--json").stdout)
+    assert data["eta"]["rules"][0] == ["SA"] * 8
+
+
+def test_plot_command_writes_png_and_gif(cli, tmp_path):
+    log = tmp_path / "r.mcap"
+    assert cli("run", "fig4_goal_near_obstacle", "--out", str(log), "--json").exit_code == 0
+    png, gif = tmp_path / "p.png", tmp_path / "p.gif"
+    assert cli("plot", str(log), "-o", str(png), "--panels", "forces").exit_code == 0
+    assert cli("plot", str(log), "-o", str(gif), "--stride", "10").exit_code == 0
+    from PIL import Image
+
+    with Image.open(png) as im:
+        assert im.width > 300 and im.height > 300
+    with Image.open(gif) as im:
+        assert im.n_frames > 1
+
+
+def test_plot_bad_inputs_exit_2(cli, tmp_path):
+    assert cli("plot", str(tmp_path / "missing.mcap"), "-o", str(tmp_path / "x.png")
+               ).exit_code == 2
+    bad = tmp_path / "bad.mcap"
+    bad.write_text("not an mcap")
+    result = cli("plot", str(bad), "-o", str(tmp_path / "x.png"))
+    assert result.exit_code == 2 and "Traceback" not in result.stderr
+
+
+def test_fuzzy_surface_and_compare_plot_dir(cli, tmp_path):
+    out = tmp_path / "fig3.png"
+    assert cli("fuzzy", "surface", "-o", str(out)).exit_code == 0 and out.stat().st_size > 10_000
+    figs = tmp_path / "figs"
+    result = cli("compare", "traditional", "vs", "fuzzy", "-s", "fig4_goal_near_obstacle",
+                 "--no-log", "--json", "--plot", str(figs))
+    assert result.exit_code == 0
+    assert json.loads(result.stdout)["results"]  # stdout stays pure JSON
+    assert (figs / "fig4_goal_near_obstacle.png").stat().st_size > 10_000

@@ -1,0 +1,257 @@
+"""Figures: every kind renders from real runs into a valid image that shows the run's data."""
+
+from __future__ import annotations
+
+import builtins
+import textwrap
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+from PIL import Image
+
+from fuzzapf_cli import plot
+from fuzzapf_cli.engine import simulate
+from fuzzapf_cli.plot import PlotError, PlotRun
+from fuzzapf_cli.scenario import load_scenario, parse_scenario, resolve_scenario
+
+MIN_PX = 300
+
+
+@pytest.fixture(autouse=True)
+def _headless() -> Iterator[None]:
+    """Agg for anything that reaches pyplot, and no figures left open between tests."""
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    yield
+    plt.close("all")
+
+
+def _run(name: str, planner: str) -> PlotRun:
+    return PlotRun.from_run(simulate(load_scenario(resolve_scenario(name)), planner))
+
+
+@pytest.fixture(scope="module")
+def fig4() -> list[PlotRun]:
+    return [_run("fig4_goal_near_obstacle", p) for p in ("traditional", "fuzzy")]
+
+
+@pytest.fixture(scope="module")
+def fig6() -> PlotRun:
+    return _run("fig6_moving", "fuzzy")
+
+
+def _image(path: Path) -> Image.Image:
+    assert path.is_file() and path.stat().st_size > 1000
+    im = Image.open(path)
+    im.verify()  # a truncated or corrupt file fails here
+    im = Image.open(path)
+    assert im.width > MIN_PX and im.height > MIN_PX, im.size
+    return im
+
+
+def _path_lines(fig: object, n: int) -> list[np.ndarray]:
+    """(N, 2) data of every line on the path axes with n points."""
+    ax = fig.axes[0]  # type: ignore[attr-defined]
+    return [np.asarray(ln.get_xydata()) for ln in ax.get_lines() if len(ln.get_xdata()) == n]
+
+
+# --------------------------------------------------------------------------- path figures
+
+
+def test_path_png_draws_the_logged_path(fig4: list[PlotRun], tmp_path: Path) -> None:
+    run = fig4[1]
+    out = plot.plot_runs([run], tmp_path / "fig4.png")
+    assert out == tmp_path / "fig4.png"
+    _image(out)
+
+    fig = plot.path_figure([run])
+    ax = fig.axes[0]
+    robot = run.record.robot
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x0 <= robot[:, 0].min() and x1 >= robot[:, 0].max()
+    assert y0 <= robot[:, 1].min() and y1 >= robot[:, 1].max()
+    assert any(np.array_equal(d, robot) for d in _path_lines(fig, len(robot)))
+    assert ax.get_aspect() == 1.0  # equal axis scale
+    assert "units" in ax.get_xlabel() and "0.1 m" in ax.get_xlabel()
+    legend = " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    assert "fuzzy: reached" in legend
+
+
+def test_panels_plot_the_recorded_series(fig4: list[PlotRun]) -> None:
+    run = fig4[1]
+    fig = plot.path_figure([run], panels=("forces", "gains", "clearance"))
+    assert len(fig.axes) >= 5  # path + forces + η + K'_v + clearance (+ secondary axes)
+    series = [np.asarray(ln.get_ydata(), dtype=float) for a in fig.axes[1:]
+              for ln in a.get_lines() if len(ln.get_ydata()) == len(run.record)]
+    f_total = np.hypot(*run.record.f_total.T)
+    for expected in (f_total, run.record.eta[:, 0], run.record.k_v_rep[:, 0],
+                     run.record.clearance[:, 0]):
+        assert any(np.allclose(s, expected, equal_nan=True) for s in series)
+
+    only = plot.path_figure([run], panels=("clearance",))
+    assert len([a for a in only.axes if a.get_xlabel() == "t [s]"]) == 1
+
+
+def test_svg_is_valid_and_deterministic(fig4: list[PlotRun], tmp_path: Path) -> None:
+    a = plot.plot_runs([fig4[0]], tmp_path / "a.svg")
+    b = plot.plot_runs([fig4[0]], tmp_path / "b.svg")
+    root = ET.parse(a).getroot()
+    assert root.tag.endswith("svg")
+    assert float(root.get("width", "0pt").removesuffix("pt")) > MIN_PX
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_overlay_has_one_path_and_legend_entry_per_run(fig4: list[PlotRun],
+                                                       tmp_path: Path) -> None:
+    _image(plot.plot_runs(fig4, tmp_path / "cmp.png"))
+    fig = plot.path_figure(fig4)
+    for run in fig4:
+        robot = run.record.robot
+        assert any(np.array_equal(d, robot) for d in _path_lines(fig, len(robot)))
+    legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert any(t.startswith("traditional: stuck") for t in legend)
+    assert any(t.startswith("fuzzy: reached") for t in legend)
+
+
+def test_moving_obstacles_and_goal_tracks(fig6: PlotRun) -> None:
+    fig = plot.path_figure([fig6], panels=())
+    tracks = _path_lines(fig, len(fig6.record))
+    assert any(np.array_equal(d, fig6.record.goal) for d in tracks)
+    for j in range(fig6.record.obstacles.shape[1]):
+        assert any(np.array_equal(d, fig6.record.obstacles[:, j]) for d in tracks)
+
+
+def test_collision_is_marked() -> None:
+    scn = parse_scenario(textwrap.dedent("""
+        name: rammed
+        sim: {dt: 0.5, max_steps: 100}
+        robot: {start: [0, 0], velocity: [0.4, 0.0]}
+        goal: {position: [20, 0]}
+        obstacles:
+          - {position: [8, 0.2], velocity: [-3.0, 0], radius: 0.5, influence: 1.0}
+    """))
+    run = PlotRun.from_run(simulate(scn, "traditional"))
+    assert run.outcome == "collision"
+    fig = plot.path_figure([run], panels=())
+    crosses = [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "X"]
+    assert crosses and np.allclose(crosses[0].get_xydata()[0], run.record.robot[-1])
+
+
+# --------------------------------------------------------------------------- field
+
+
+def test_field_png(fig4: list[PlotRun], tmp_path: Path) -> None:
+    _image(plot.plot_runs([fig4[1]], tmp_path / "field.png", field=True, at=50.0))
+
+
+def test_field_force_matches_the_engine(fig4: list[PlotRun]) -> None:
+    """The field is the planner's own: at the robot's position it gives the logged force."""
+    for run in fig4:
+        i = 100
+        x, y = run.record.robot[i]
+        _, _, u, f, _ = plot.field_at(run, i, (x - 1, x + 1, y - 1, y + 1), n=3)
+        np.testing.assert_allclose(f[1, 1], run.record.f_total[i], rtol=1e-9)
+        assert np.isfinite(u[1, 1]) and u[1, 1] > 0
+
+
+def test_at_outside_the_run_and_without_field(fig4: list[PlotRun], tmp_path: Path) -> None:
+    with pytest.raises(PlotError, match="outside the run"):
+        plot.plot_runs([fig4[1]], tmp_path / "x.png", field=True, at=1e6)
+    with pytest.raises(PlotError, match="--field"):
+        plot.plot_runs([fig4[1]], tmp_path / "x.png", at=3.0)
+
+
+# --------------------------------------------------------------------------- animation
+
+
+def test_gif_animation(fig6: PlotRun, tmp_path: Path) -> None:
+    stride = 25
+    out = plot.plot_runs([fig6], tmp_path / "fig6.gif", stride=stride)
+    im = _image(out)
+    expected = len(range(0, len(fig6.record), stride)) + (
+        (len(fig6.record) - 1) % stride != 0)
+    assert im.n_frames == expected > 1
+    assert out.stat().st_size < 2_000_000
+    im.seek(im.n_frames // 2)  # frames decode
+    assert im.convert("RGB").getextrema() != ((255, 255),) * 3
+
+
+def test_gif_rejects_field_and_bad_stride(fig6: PlotRun, tmp_path: Path) -> None:
+    with pytest.raises(PlotError):
+        plot.plot_runs([fig6], tmp_path / "x.gif", field=True)
+    with pytest.raises(PlotError, match="stride"):
+        plot.plot_runs([fig6], tmp_path / "x.gif", stride=0)
+
+
+# --------------------------------------------------------------------------- fuzzy, compare
+
+
+def test_fuzzy_surface_figure(tmp_path: Path) -> None:
+    out = plot.plot_fuzzy_surfaces(tmp_path / "fig3.png")
+    im = _image(out)
+    assert im.width > 1000
+    fig = plot.fuzzy_surface_figure()
+    assert sum(a.name == "3d" for a in fig.axes) == 2
+    # d, θ, ΔV and both outputs: 3 membership panels per controller, one line per set
+    flat = [a for a in fig.axes if a.name != "3d"]
+    assert [len(a.get_lines()) for a in flat] == [4, 8, 4, 7, 8, 4]
+
+
+def test_compare_dir_writes_one_overlay_per_scenario(fig4: list[PlotRun], fig6: PlotRun,
+                                                     tmp_path: Path) -> None:
+    written = plot.plot_compare_dir(
+        {"fig4_goal_near_obstacle": fig4, "fig6 moving/x": [fig6]}, tmp_path / "cmp")
+    assert [p.name for p in written] == ["fig4_goal_near_obstacle.png", "fig6_moving_x.png"]
+    for p in written:
+        _image(p)
+
+
+def test_plot_from_a_log_file(tmp_path: Path) -> None:
+    from fuzzapf_cli.log import write_run
+
+    run = simulate(load_scenario(resolve_scenario("fig4_goal_near_obstacle")), "fuzzy")
+    write_run(run, tmp_path / "run.mcap")
+    loaded = plot.load_for_plot(tmp_path / "run.mcap")
+    assert loaded.planner == "fuzzy" and loaded.outcome == run.metrics.outcome
+    np.testing.assert_array_equal(loaded.record.robot, run.record.robot)
+    assert loaded.scenario.obstacles == run.scenario.obstacles
+    _image(plot.plot_runs([loaded], tmp_path / "from_log.png"))
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def test_unknown_suffix_and_panel(fig4: list[PlotRun], tmp_path: Path) -> None:
+    with pytest.raises(PlotError, match=r"\.png"):
+        plot.plot_runs(fig4, tmp_path / "x.jpeg")
+    with pytest.raises(PlotError, match="did you mean 'gains'"):
+        plot.plot_runs(fig4, tmp_path / "x.png", panels=("gain",))
+    with pytest.raises(PlotError, match="no runs"):
+        plot.plot_runs([], tmp_path / "x.png")
+
+
+def test_missing_matplotlib_names_the_extra(monkeypatch: pytest.MonkeyPatch,
+                                            fig4: list[PlotRun], tmp_path: Path) -> None:
+    real_import = builtins.__import__
+
+    def no_mpl(name: str, *args: object, **kwargs: object) -> object:
+        if name == "matplotlib" or name.startswith("matplotlib."):
+            raise ImportError(f"No module named {name!r}")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_mpl)
+    with pytest.raises(plot.PlotDependencyError, match=r"pip install 'fuzzapf\[plot\]'"):
+        plot.plot_runs(fig4, tmp_path / "x.png")
+    with pytest.raises(plot.PlotDependencyError):
+        plot.plot_fuzzy_surfaces(tmp_path / "s.png")
+
+
+def test_overlay_of_different_worlds_is_refused(fig4: list[PlotRun], fig6: PlotRun,
+                                                tmp_path: Path) -> None:
+    with pytest.raises(PlotError, match="cannot overlay fig6_moving"):
+        plot.plot_runs([fig4[0], fig6], tmp_path / "x.png")
