@@ -62,6 +62,25 @@ def engine(planner: str, k: int, steps: int, repeats: int = 3) -> float:
     return best
 
 
+def batched(planner_name: str, episodes: int, k: int, repeats: int = 20) -> float:
+    """Episode-steps/s of one planner evaluating `episodes` worlds in lockstep (the leading
+    batch dimension a sweep will use), obstacles inside their influence (worst case)."""
+    from fuzzapf_cli.planners import World, make_planner
+
+    rng = np.random.default_rng(1)
+    planner = make_planner(scenario(k, 10).planner, planner_name)
+    e = episodes
+    x = rng.uniform(0, 1, (e, 2))
+    world = World(x, rng.uniform(-0.1, 0.1, (e, 2)), np.tile([40.0, 0.0], (e, 1)),
+                  np.zeros((e, 2)), x[:, None, :] + rng.uniform(-1.5, 1.5, (e, k, 2)),
+                  rng.uniform(-0.1, 0.1, (e, k, 2)), np.full(k, 0.2), np.full(k, 2.0), 0.2)
+    planner.forces(world, full=False)
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        planner.forces(world, full=False)
+    return e * repeats / (time.perf_counter() - t0)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
@@ -75,6 +94,12 @@ def main() -> None:
             rate = engine(planner, k, steps if k < 1000 else steps // 4)
             print(f"{k:>9} {planner:>12} {rate:>10,.0f} {rate / floor10:>10.2f} "
                   f"{1e6 / rate:>8.1f}")
+    print("lockstep batch of 1000 episodes x 10 obstacles, all inside influence "
+          "(planner forces only):")
+    for planner in ("traditional", "improved", "fuzzy"):
+        rate = batched(planner, 1000, 10)
+        print(f"{'':>9} {planner:>12} {rate:>10,.0f} episode-steps/s "
+              f"({rate / floor10:.1f}x floor@10)")
     t10 = engine("traditional", 10, steps) / floor10
     f10 = engine("fuzzy", 10, steps) / floor10
     print(f"goals at 10 obstacles: traditional {t10:.2f}x (>= 0.5), fuzzy {f10:.2f}x (>= 0.25)")

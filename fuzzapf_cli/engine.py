@@ -161,7 +161,6 @@ def simulate(
     rec_x, rec_v = np.empty((n_rows, 2)), np.empty((n_rows, 2))
     rec_goal, rec_obs = np.empty((n_rows, 2)), np.empty((n_rows, k, 2))
     rec_obs_vel, rec_total = np.empty((n_rows, k, 2)), np.empty((n_rows, 2))
-    rec_eta, rec_kv = np.empty((n_rows, k)), np.empty((n_rows, k))
 
     tol_m, speed_m = tol * m, speed * m
     max_speed_m = None if scn.robot.max_speed is None else scn.robot.max_speed * m
@@ -180,7 +179,6 @@ def simulate(
                            full=False)
         rec_x[step], rec_v[step], rec_goal[step] = x, v, goal
         rec_obs[step], rec_obs_vel[step], rec_total[step] = obs, obs_vel_m, f.total
-        rec_eta[step], rec_kv[step] = f.eta, f.k_v_rep
         if progress is not None:
             progress(step, max_steps)
 
@@ -236,7 +234,7 @@ def simulate(
         goal=rec_goal[:n] / m, goal_vel=np.repeat(v_goal[None] / m, n, axis=0),
         obstacles=rec_obs[:n] / m, obstacle_vel=rec_obs_vel[:n] / m,
         f_att=full.att, f_rep=full.rep, f_total=rec_total[:n].copy(),
-        eta=rec_eta[:n].copy(), k_v_rep=rec_kv[:n].copy(), d=full.d, theta=full.theta,
+        eta=full.eta, k_v_rep=full.k_v_rep, d=full.d, theta=full.theta,
         dv=full.dv, clearance=full.rho / m,
     )
     return Run(scn, planner.name, record, compute_metrics(record, outcome, reason, dt))

@@ -66,14 +66,14 @@ def _repulsive_terms(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Shared pieces of eqs (2), (5): clamped ``rho``, the factor ``g = 1/rho - 1/rho0``
     (zero outside the influence distance, never negative) and the contact floor."""
-    rho_a = _f(rho)
     rho0_a = _f(rho0)
     if (rho0_a <= 0.0).any():
         raise ValueError("rho0 must be > 0")
     floor = _floor(rho0_a, rho_min)
-    rho_c = np.maximum(rho_a, floor)
-    # max(., 0) keeps repulsion from ever attracting if a caller picks rho_min >= rho0.
-    g = np.where(rho_a < rho0_a, np.maximum(1.0 / rho_c - 1.0 / rho0_a, 0.0), 0.0)
+    rho_c = np.maximum(rho, floor)
+    # Zero outside ρ0 without a mask: there ρ_c >= ρ >= ρ0, so the difference is <= 0; the
+    # max also keeps repulsion from ever attracting if a caller picks rho_min >= rho0.
+    g = np.maximum(1.0 / rho_c - 1.0 / rho0_a, 0.0)
     return rho_c, g, floor
 
 
@@ -326,8 +326,7 @@ def repulsive_velocity_force(
 def _goal_scale(rho_g: FloatArray, scale: FloatArray) -> tuple[FloatArray, FloatArray]:
     """``s = min(ρ_g / L, 1)`` per obstacle (..., k) and whether it is below 1."""
     ratio = _per_robot(rho_g) / scale
-    inside = ratio < 1.0
-    return np.where(inside, ratio, 1.0), inside
+    return np.minimum(ratio, 1.0), ratio < 1.0
 
 
 def saturated_repulsive_potential(
@@ -382,6 +381,8 @@ def saturated_repulsive_force(
     rho_g, u_g = goal_geometry(x, goal)
     s, inside = _goal_scale(rho_g, rho0_a)
     mag1 = eta_a * g / (rho_c * rho_c) * s**n_a
-    base = np.where(n_a < 1.0, np.maximum(s, RHO_MIN_FRACTION), s)
-    mag2 = np.where(inside, 0.5 * n_a * eta_a * g * g * base ** (n_a - 1.0) / rho0_a, 0.0)
+    base = np.where(n_a < 1.0, np.maximum(s, RHO_MIN_FRACTION), s) if n_a.ndim else (
+        np.maximum(s, RHO_MIN_FRACTION) if n_a < 1.0 else s)
+    # s^(n-1)/ρ0 is the derivative of s^n while ρ_g < ρ0; beyond, s is constant
+    mag2 = (0.5 * n_a) * eta_a * g * g * base ** (n_a - 1.0) / rho0_a * inside
     return mag1[..., None] * _f(n_hat), mag2[..., None] * u_g[..., None, :]

@@ -229,6 +229,10 @@ class Controller:
         used, starts = np.unique(table[self._order], return_index=True)
         self._used = used
         self._starts = starts.astype(np.intp)
+        # row / column of each rule in that order, so the firing strengths come out sorted
+        n2 = len(spec.inputs[1].sets)
+        self._rule_i = (self._order // n2).astype(np.intp)
+        self._rule_j = (self._order % n2).astype(np.intp)
         self._mu_used = mu_out[used].copy()  # (u, N); unused sets never contribute
         self._mu_out = mu_out
 
@@ -288,8 +292,8 @@ class Controller:
         """(k, u) strength of each used output set: max over its rules of min(μ1, μ2)."""
         mu1 = self._mf[0](a)
         mu2 = self._mf[1](b)
-        fire = np.minimum(mu1[:, :, None], mu2[:, None, :]).reshape(a.shape[0], self._n_rules)
-        return np.maximum.reduceat(fire[:, self._order], self._starts, axis=1)
+        fire = np.minimum(mu1[:, self._rule_i], mu2[:, self._rule_j])  # (k, rules), grouped
+        return np.maximum.reduceat(fire, self._starts, axis=1)
 
     def _defuzz(self, s: FloatArray) -> FloatArray:
         """Centroid of the aggregate max_s min(s, μ_s(y)) for (k, u) set strengths s."""

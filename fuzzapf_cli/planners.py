@@ -134,7 +134,13 @@ class BasePlanner:
             d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
         else:
             d = theta = dv = np.zeros_like(rho)
-        eta, k_v_rep = self.gains(d, theta, dv)
+        if full or not self.needs_inputs:
+            eta, k_v_rep = self.gains(d, theta, dv)
+        else:  # hot path: evaluate the controllers only where their output has an effect
+            # (the literal reading of eq 10 acts at any distance, so then all are active)
+            active = (rho < w.rho0 if self.cfg.velocity_repulsion == "closing"
+                      else np.ones_like(rho, dtype=bool))
+            eta, k_v_rep = self.active_gains(d, theta, dv, active)
         att = self.attraction(w)
         rep = self.repulsion(w, rho, n_hat, eta, k_v_rep)
         total = att + rep.sum(axis=-2)
@@ -195,6 +201,16 @@ class FuzzyPlanner(ImprovedPlanner):
 
     def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
         return self.eta_ctl.evaluate(d, theta), self.k_v_ctl.evaluate(dv, theta)
+
+    def active_gains(self, d, theta, dv, active):  # type: ignore[no-untyped-def]
+        """Gains only where `active` (inside ρ0); 0 elsewhere, where every repulsive term is
+        0 whatever the gain. Same values as `gains` where active: the controller is a pure
+        function evaluated point by point."""
+        eta, k_v = np.zeros_like(d), np.zeros_like(d)
+        if active.any():
+            eta[active] = self.eta_ctl.evaluate(d[active], theta[active])
+            k_v[active] = self.k_v_ctl.evaluate(dv[active], theta[active])
+        return eta, k_v
 
 
 def planner_names() -> tuple[str, ...]:

@@ -212,3 +212,15 @@ def test_random_scenarios_are_reproducible_and_valid():
         a, b = random_scenario(kind, 7), random_scenario(kind, 7)
         assert a == b
         assert a != random_scenario(kind, 8)
+
+
+@pytest.mark.parametrize("mode", ["closing", "literal"])
+def test_hot_path_forces_equal_full_forces(mode):
+    """The engine's lean step (controllers evaluated only where they act) moves the robot
+    exactly as the full breakdown says: recorded totals match att + Σ rep recomputed."""
+    scn = BUNDLED["fig5_narrow_channel"]
+    scn = scn.model_copy(update={"planner": scn.planner.model_copy(
+        update={"velocity_repulsion": mode})})
+    rec = simulate(scn, "fuzzy").record
+    np.testing.assert_allclose(rec.f_total, rec.f_att + rec.f_rep.sum(axis=1), rtol=1e-10,
+                               atol=1e-9)
