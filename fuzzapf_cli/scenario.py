@@ -478,6 +478,11 @@ def _compose(text: str, path: str) -> _Marked:
         line = mark.line + 1 if mark else None
         col = mark.column + 1 if mark else None
         raise ScenarioError([Problem(path, line, col, "", f"YAML syntax error: {msg}")]) from None
+    except RecursionError:
+        raise ScenarioError(
+            [Problem(path, None, None, "", "YAML aliases refer to themselves (a recursive "
+                     "anchor); a scenario must be a finite tree")]
+        ) from None
     except yaml.YAMLError as exc:
         raise ScenarioError([Problem(path, None, None, "", f"YAML error: {exc}")]) from None
     finally:
@@ -554,12 +559,26 @@ def _message(err: dict[str, Any], loc: Loc, data_here: Any) -> str:
             f"got {len(data_here)}"
     if kind == "tuple_type" or (kind in ("too_long", "too_short")):
         return f"must be a list of numbers [x, y], got {err['input']!r}"
+    if kind == "list_type":
+        return f"must be a list, got {_kind_of(err['input'])}"
+    if kind in ("model_type", "dict_type", "model_attributes_type"):
+        return f"must be a mapping of keys, got {_kind_of(err['input'])}"
+    if kind in ("string_type",):
+        return f"must be a string, got {_kind_of(err['input'])}"
     if kind == "literal_error":
         return f"must be one of {ctx.get('expected')}, got {err['input']!r}"
     if kind == "union_tag_invalid":
         return f"unknown kind {ctx.get('tag')!r}; expected one of {ctx.get('expected_tags')}"
     msg = err["msg"]
     return msg.removeprefix("Value error, ")
+
+
+def _kind_of(value: Any) -> str:
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return repr(value)
 
 
 def _problems_from(exc: ValidationError, marked: _Marked, path: str) -> list[Problem]:

@@ -55,6 +55,10 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("obstacles-not-a-list", MINIMAL + "obstacles: {position: [1, 2]}\n", 3, "obstacles",
+     "must be a list"),
+    ("robot-not-a-mapping", "robot: [0, 0]\ngoal: {position: [1, 1]}\n", 1, "robot",
+     "must be a mapping"),
     ("periodic-output", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
      "        period: 6.28\n", 7, "planner.fuzzy.eta.output.period", "cannot be periodic"),
     ("huge-resolution", MINIMAL + "planner:\n  fuzzy: {resolution: 10000000}\n", 4,
@@ -199,3 +203,9 @@ def test_committed_schema_is_current():
     assert json.loads(committed.read_text()) == Scenario.model_json_schema(), (
         "run: fuzzapf schema -o docs/scenario.schema.json"
     )
+
+
+def test_recursive_alias_is_a_user_error(write_scenario, cli):
+    path = write_scenario("robot: &r [*r]\ngoal: {position: [1, 1]}\n")
+    result = cli("validate", path)
+    assert result.exit_code == 2 and "recursive" in result.stdout
