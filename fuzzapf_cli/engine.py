@@ -115,13 +115,15 @@ class _Velocities:
         self.vel = [e[2] for e in events]
         self.next = 0
 
-    def at(self, t: float, current: FloatArray) -> FloatArray:
-        """Velocities in force at time t (applying any changes up to t)."""
+    def apply(self, t: float, current: FloatArray) -> bool:
+        """Write the velocities in force at time t into `current`; True if any changed."""
+        changed = False
         # A change at t_c applies from the first step with t >= t_c (1e-9 s for rounding).
         while self.next < len(self.times) and self.times[self.next] <= t + 1e-9:
             current[self.who[self.next]] = self.vel[self.next]
             self.next += 1
-        return current
+            changed = True
+        return changed
 
 
 def simulate(
@@ -149,7 +151,8 @@ def simulate(
     v_goal = np.array(scn.goal.velocity, dtype=float)
     obs = np.array([o.position for o in scn.obstacles], dtype=float).reshape(k, 2)
     vel_sched = _Velocities(scn)
-    obs_vel = vel_sched.at(0.0, vel_sched.base.copy())
+    obs_vel = vel_sched.base.copy()
+    vel_sched.apply(0.0, obs_vel)
     obs_r = np.array([o.radius for o in scn.obstacles], dtype=float)
     rho0_m = np.array([o.influence for o in scn.obstacles], dtype=float) * m
     obs_r_m = obs_r * m
@@ -166,6 +169,10 @@ def simulate(
     max_speed_m = None if scn.robot.max_speed is None else scn.robot.max_speed * m
     accel_m = None if max_accel is None else max_accel * m
     vg_dt = v_goal * dt
+    goal_moves = bool(v_goal.any())
+    obs_vel_m = obs_vel * m
+    obs_step = obs_vel_m * dt
+    robot_r_m = robot_r * m
     window = max(1, math.ceil(STUCK_WINDOW_S / dt))
     best = math.hypot(goal[0] - x[0], goal[1] - x[1])
     best_step = 0
@@ -174,8 +181,7 @@ def simulate(
     step = 0
     while True:
         t = step * dt
-        obs_vel_m = obs_vel * m
-        f = planner.forces(World(x, v, goal, v_goal, obs, obs_vel_m, obs_r_m, rho0_m, robot_r * m),
+        f = planner.forces(World(x, v, goal, v_goal, obs, obs_vel_m, obs_r_m, rho0_m, robot_r_m),
                            full=False)
         rec_x[step], rec_v[step], rec_goal[step] = x, v, goal
         rec_obs[step], rec_obs_vel[step], rec_total[step] = obs, obs_vel_m, f.total
@@ -218,16 +224,19 @@ def simulate(
                 v_new = v_new * (max_speed_m / v_norm)
         v = v_new
         x = x + v * dt
-        goal = goal + vg_dt
-        obs = obs + obs_vel_m * dt
+        if goal_moves:
+            goal = goal + vg_dt
+        obs = obs + obs_step
         step += 1
-        obs_vel = vel_sched.at(step * dt, obs_vel.copy())
+        if vel_sched.apply(step * dt, obs_vel):
+            obs_vel_m = obs_vel * m
+            obs_step = obs_vel_m * dt
 
     n = step + 1
     # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded
     # state: recompute it for all steps in one vectorized call instead of inside the loop.
     world = World(rec_x[:n], rec_v[:n], rec_goal[:n], np.broadcast_to(v_goal, (n, 2)),
-                  rec_obs[:n], rec_obs_vel[:n], obs_r_m, rho0_m, robot_r * m)
+                  rec_obs[:n], rec_obs_vel[:n], obs_r_m, rho0_m, robot_r_m)
     full = planner.forces(world, full=True)
     record = Record(
         t=np.arange(n) * dt, robot=rec_x[:n] / m, robot_vel=rec_v[:n] / m,
