@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 import re
 import sys
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from inspect import cleandoc
@@ -20,6 +22,7 @@ import typer
 from rich.console import Console
 
 from . import __version__
+from .engine import SimulationError
 from .planners import planner_names
 from .report import (
     StepProgress,
@@ -109,7 +112,7 @@ def _user_errors() -> Iterator[None]:
     except ScenarioError as exc:
         err.print(str(exc), style="red", markup=False, soft_wrap=True)
         raise typer.Exit(2) from None
-    except UserError as exc:
+    except (UserError, SimulationError) as exc:
         err.print(f"error: {exc}", style="red", markup=False, soft_wrap=True)
         raise typer.Exit(2) from None
 
@@ -186,8 +189,12 @@ def schema(
     """
     text = json.dumps(Scenario.model_json_schema(), indent=2) + "\n"
     if output:
-        with open(output, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with _user_errors():
+            try:
+                Path(output).parent.mkdir(parents=True, exist_ok=True)
+                Path(output).write_text(text, encoding="utf-8")
+            except OSError as exc:
+                raise UserError(f"cannot write {output}: {exc.strerror or exc}") from None
         err.print(f"wrote {output}")
     else:
         sys.stdout.write(text)
@@ -256,7 +263,10 @@ def _simulate(scn: Scenario, planner: str | None,
               progress: Callable[[int, int], None] | None = None) -> Run:
     from .engine import simulate
 
-    return simulate(scn, planner, progress=progress)
+    with warnings.catch_warnings():
+        # overflow shows up as a SimulationError with a message; numpy's warnings are noise
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return simulate(scn, planner, progress=progress)
 
 
 def _write_log(run_: Run, path: Path) -> str:
@@ -371,6 +381,12 @@ def compare(
         if not refs:
             raise UserError("no scenarios: pass --scenario FILE (no bundled scenarios found)")
         scns = [_load(ref) for ref in refs]
+        seen: dict[str, str] = {}
+        for ref, scn in zip(refs, scns, strict=True):
+            if scn.name in seen:
+                raise UserError(f"{seen[scn.name]} and {ref} are both named {scn.name!r}; their "
+                                "logs and rows would mix. Give one of them another `name:`")
+            seen[str(scn.name)] = ref
         summaries: list[dict[str, object]] = []
         by_scn: dict[str, list[Run]] = {}
         jobs = [(scn, name) for scn in scns for name in names]
@@ -436,6 +452,9 @@ def _plot_errors() -> Iterator[None]:
         yield
     except (PlotError, PlotDependencyError, LogError) as exc:
         raise UserError(str(exc)) from None
+    except OSError as exc:
+        raise UserError(f"cannot write {exc.filename or 'the output'}: "
+                        f"{exc.strerror or exc}") from None
 
 
 def _plot_compare(by_scn: dict[str, list[Run]], plot_dir: Path) -> list[Path]:
@@ -476,6 +495,9 @@ def plot(
     """
     with _user_errors(), _plot_errors():
         from .plot import PANELS, load_for_plot, plot_runs
+
+        if at is not None and not math.isfinite(at):
+            raise UserError(f"--at must be a finite time in seconds, got {at}")
 
         names = PANELS if panels is None else tuple(
             p.strip() for p in panels.split(",") if p.strip() and p.strip() != "none")
@@ -544,6 +566,9 @@ def fuzzy_eval(
                             f"{', '.join(ctl)}")
         c = ctl[controller]
         names = c.input_names
+        bad = [f"--{n} {v}" for n, v in given.items() if v is not None and not math.isfinite(v)]
+        if bad:
+            raise UserError(f"inputs must be finite numbers: {', '.join(bad)}")
         missing = [n for n in names if given.get(n) is None]
         if missing:
             raise UserError(f"{controller} needs " + " and ".join(f"--{n}" for n in names)
@@ -581,11 +606,17 @@ def fuzzy_surface(
 
 
 def main() -> None:
-    """Console-script entry point: run the app, map internal errors to exit 1."""
+    """Console-script entry point: run the app, map internal errors to exit 1.
+
+    `--debug` may stand anywhere on the command line (not only before the command).
+    """
+    args = sys.argv[1:]
+    if "--debug" in args:  # the root option, wherever it was typed
+        args = ["--debug", *(a for a in args if a != "--debug")]
     try:
-        app()
+        app(args=args, prog_name="fuzzapf")
     except Exception as exc:
-        if _DEBUG["on"] or "--debug" in sys.argv:
+        if _DEBUG["on"] or "--debug" in args:
             raise
         err.print(f"internal error: {type(exc).__name__}: {exc} (rerun with --debug for the "
                   "traceback)", style="red", markup=False)

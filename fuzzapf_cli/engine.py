@@ -93,6 +93,32 @@ class Run:
     extra: dict[str, object] = field(default_factory=dict)
 
 
+class SimulationError(ValueError):
+    """The scenario cannot be simulated (its numbers overflow): a user error, not a bug."""
+
+
+def _grown(a: FloatArray, rows: int) -> FloatArray:
+    out = np.empty((rows, *a.shape[1:]))
+    out[: len(a)] = a
+    return out
+
+
+def swept_gap(rel: FloatArray, disp: FloatArray, reach: FloatArray) -> tuple[FloatArray,
+                                                                              FloatArray]:
+    """Smallest surface gap during a step, per obstacle, and when it occurs (fraction of dt).
+
+    Both bodies move in straight lines within a step, so the robot-minus-obstacle vector is
+    rel + s·disp for s in [0, 1]; its closest approach is closed-form. `rel` (..., k, 2) at
+    the step's start, `disp` (..., k, 2) the relative displacement over the step, `reach`
+    (..., k) the sum of radii. Catches bodies that pass through each other between samples.
+    """
+    dd = disp[..., 0] * disp[..., 0] + disp[..., 1] * disp[..., 1]
+    ad = rel[..., 0] * disp[..., 0] + rel[..., 1] * disp[..., 1]
+    frac = np.clip(-ad / np.maximum(dd, 1e-300), 0.0, 1.0)
+    gap = np.hypot(rel[..., 0] + frac * disp[..., 0], rel[..., 1] + frac * disp[..., 1])
+    return gap - reach, frac
+
+
 def cruise_speed(scn: Scenario) -> float:
     """The robot's speed (units/s): `robot.speed`, else |velocity|, else max_speed, capped."""
     r = scn.robot
@@ -160,10 +186,11 @@ def simulate(
 
     # State in force-law units; the record is converted back to scenario units at the end.
     x, v, goal, v_goal, obs = x * m, v * m, goal * m, v_goal * m, obs * m
-    n_rows = max_steps + 1
-    rec_x, rec_v = np.empty((n_rows, 2)), np.empty((n_rows, 2))
-    rec_goal, rec_obs = np.empty((n_rows, 2)), np.empty((n_rows, k, 2))
-    rec_obs_vel, rec_total = np.empty((n_rows, k, 2)), np.empty((n_rows, 2))
+    # Buffers grow by doubling, so memory follows the steps taken, not max_steps.
+    cap = min(max_steps + 1, 1024)
+    rec_x, rec_v = np.empty((cap, 2)), np.empty((cap, 2))
+    rec_goal, rec_obs = np.empty((cap, 2)), np.empty((cap, k, 2))
+    rec_obs_vel, rec_total = np.empty((cap, k, 2)), np.empty((cap, 2))
 
     tol_m, speed_m = tol * m, speed * m
     max_speed_m = None if scn.robot.max_speed is None else scn.robot.max_speed * m
@@ -173,6 +200,8 @@ def simulate(
     obs_vel_m = obs_vel * m
     obs_step = obs_vel_m * dt
     robot_r_m = robot_r * m
+    reach_m = obs_r_m + robot_r_m
+    swept: tuple[int, float] | None = None
     window = max(1, math.ceil(STUCK_WINDOW_S / dt))
     best = math.hypot(goal[0] - x[0], goal[1] - x[1])
     best_step = 0
@@ -183,11 +212,20 @@ def simulate(
         t = step * dt
         f = planner.forces(World(x, v, goal, v_goal, obs, obs_vel_m, obs_r_m, rho0_m, robot_r_m),
                            full=False)
+        if step == cap:
+            cap = min(2 * cap, max_steps + 1)
+            rec_x, rec_v, rec_goal, rec_obs, rec_obs_vel, rec_total = (
+                _grown(a, cap) for a in (rec_x, rec_v, rec_goal, rec_obs, rec_obs_vel, rec_total))
         rec_x[step], rec_v[step], rec_goal[step] = x, v, goal
         rec_obs[step], rec_obs_vel[step], rec_total[step] = obs, obs_vel_m, f.total
         if progress is not None:
             progress(step, max_steps)
 
+        if swept is not None:
+            i, when = swept
+            outcome, reason = "collision", (f"passed through obstacles[{i}] between steps, at "
+                                            f"t = {when:.4g} s")
+            break
         dist = math.hypot(goal[0] - x[0], goal[1] - x[1])
         if dist <= tol_m:
             outcome, reason = "reached", f"within {tol:g} of the goal at t = {t:g} s"
@@ -207,6 +245,10 @@ def simulate(
             break
         fx, fy = f.total[0], f.total[1]
         f_mag = math.hypot(fx, fy)
+        if not math.isfinite(f_mag):
+            raise SimulationError(
+                f"the force became {f_mag} at t = {t:g} s (step {step}): the scenario's gains "
+                "or lengths overflow double precision; use smaller values")
         if f_mag <= STALL_FORCE * math.hypot(f.att[0], f.att[1]):
             outcome, reason = "stuck", f"forces cancel (|F| = {f_mag:.3g}) at t = {t:g} s"
             break
@@ -223,6 +265,11 @@ def simulate(
             if max_speed_m is not None and v_norm > max_speed_m:
                 v_new = v_new * (max_speed_m / v_norm)
         v = v_new
+        if k:  # overlap between the two samples of this step (the sampled check misses it)
+            gap, frac = swept_gap(x - obs, v * dt - obs_step, reach_m)
+            j = int(gap.argmin())
+            if gap[j] <= 0.0:
+                swept = (j, t + frac[j] * dt)
         x = x + v * dt
         if goal_moves:
             goal = goal + vg_dt
@@ -246,15 +293,29 @@ def simulate(
         eta=full.eta, k_v_rep=full.k_v_rep, d=full.d, theta=full.theta,
         dv=full.dv, clearance=full.rho / m,
     )
-    return Run(scn, planner.name, record, compute_metrics(record, outcome, reason, dt))
+    for name, arr in record.arrays().items():
+        if not np.isfinite(arr).all():
+            raise SimulationError(f"{name} is not finite in the record (the scenario's gains or "
+                                  "lengths overflow double precision); use smaller values")
+    return Run(scn, planner.name, record, compute_metrics(record, outcome, reason, dt,
+                                                               obs_r + robot_r))
 
 
-def compute_metrics(rec: Record, outcome: str, reason: str, dt: float) -> Metrics:
-    """Whole-run metrics from a record (docs/model.md, "Metrics")."""
+def compute_metrics(rec: Record, outcome: str, reason: str, dt: float,
+                    reach: FloatArray) -> Metrics:
+    """Whole-run metrics from a record (docs/model.md, "Metrics"); `reach` (k,) is the sum of
+    robot and obstacle radii, scenario units."""
     steps = len(rec) - 1
     seg = np.diff(rec.robot, axis=0)
     path_length = float(np.hypot(seg[:, 0], seg[:, 1]).sum())
-    min_clear = float(rec.clearance.min()) if rec.clearance.size else None
+    min_clear = None
+    if rec.clearance.size:
+        min_clear = float(rec.clearance.min())
+        if steps:  # also between samples: closest approach along each step
+            rel = rec.robot[:-1, None, :] - rec.obstacles[:-1]
+            disp = np.diff(rec.robot, axis=0)[:, None, :] - np.diff(rec.obstacles, axis=0)
+            gap, _ = swept_gap(rel, disp, reach)
+            min_clear = min(min_clear, float(gap.min()))
     moving = np.hypot(seg[:, 0], seg[:, 1]) > 0
     hdg = np.arctan2(seg[moving, 1], seg[moving, 0])
     dh = np.abs((np.diff(hdg) + math.pi) % (2 * math.pi) - math.pi)

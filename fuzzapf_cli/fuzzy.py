@@ -380,6 +380,10 @@ class Controller:
             "aggregation": "max",
             "defuzzification": "centroid",
             "resolution": self.resolution,
+            # beyond the contract: what another library needs to reproduce the numbers
+            "centroid_rule": "trapezoidal",  # exact centroid of the piecewise-linear samples
+            "inputs_outside_universe": "clipped",  # periodic inputs wrap instead
+            "no_rule_fires": "universe_midpoint",
         }
 
     def __repr__(self) -> str:

@@ -1,7 +1,7 @@
 """MCAP run logs: write a `Run` so Foxglove shows it without any setup, read it back.
 
 Layout (all channels: message encoding `json`, schema encoding `jsonschema`; the README
-section "Run logs", drafted in docs/_drafts/log.md, shows how to open it in Foxglove):
+section "Run logs (MCAP) and Foxglove" shows how to open it in Foxglove):
 
 | topic         | schema                   | when                                         |
 |---------------|--------------------------|----------------------------------------------|

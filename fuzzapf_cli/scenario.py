@@ -24,6 +24,7 @@ from typing import Annotated, Any, Literal, Union
 import yaml
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
     ValidationError,
@@ -55,6 +56,16 @@ _D = _data("defaults.yaml")
 # --------------------------------------------------------------------------- field types
 
 Num = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+
+
+def _whole(value: Any) -> Any:
+    """`2e3` is a float in YAML; accept it where a whole number is wanted."""
+    if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+        return int(value)
+    return value
+
+
+Int = Annotated[int, BeforeValidator(_whole), Field(strict=True)]
 Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
 NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]
 Vec2 = tuple[Num, Num]
@@ -90,10 +101,10 @@ class Units(_Model):
 
 class Sim(_Model):
     dt: Positive = Field(_D["sim"]["dt"], description="Time step in seconds.")
-    max_steps: Annotated[int, Field(strict=True, gt=0)] = Field(
+    max_steps: Annotated[Int, Field(gt=0, le=100_000_000)] = Field(
         _D["sim"]["max_steps"], description="Steps before the run ends as `timeout`."
     )
-    seed: Annotated[int, Field(strict=True)] = Field(
+    seed: Int = Field(
         _D["sim"]["seed"], description="Seed for anything random in the run."
     )
 
@@ -104,7 +115,7 @@ class Robot(_Model):
     radius: Positive = Field(0.5, description="Body radius, scenario units.")
     speed: Positive | None = Field(
         None,
-        description="Cruise speed, units/s. Default: |velocity| (or max_speed when that is 0).",
+        description="Cruise speed, units/s. Default: |velocity|, else max_speed, else 1.",
     )
     max_speed: Positive | None = Field(None, description="Speed limit, units/s.")
     max_accel: Positive | None = Field(None, description="Acceleration limit, units/s².")
@@ -277,7 +288,7 @@ def _deep_merge(base: Any, override: Any) -> Any:
 class FuzzyConfig(_Model):
     """The two controllers. Keys given in a scenario replace the paper's (lists wholesale)."""
 
-    resolution: Annotated[int, Field(strict=True, ge=11, le=100_001)] = Field(
+    resolution: Annotated[Int, Field(ge=11, le=100_001)] = Field(
         description="Samples of each output universe for the centroid."
     )
     eta: ControllerSpec = Field(description="Controller 1: (d, theta) -> eta. Table 1.")
@@ -350,17 +361,27 @@ class Scenario(_Model):
             ox, oy = ob.position
             label = _obstacle_label(i, ob)
             gap = math.hypot(sx - ox, sy - oy) - ob.radius - self.robot.radius
-            if gap < 0:
+            if gap <= 0:
+                how = f"bodies overlap by {-gap:.3g} units" if gap < 0 else "bodies touch"
                 problems.append(
                     (("robot", "start"),
-                     f"robot starts inside {label} at ({ox:g}, {oy:g}): bodies overlap by "
-                     f"{-gap:.3g} units")
+                     f"robot starts inside {label} at ({ox:g}, {oy:g}): {how}")
                 )
-            if math.hypot(gx - ox, gy - oy) < ob.radius:
+            goal_gap = math.hypot(gx - ox, gy - oy)
+            static = ob.velocity == (0.0, 0.0) and not ob.velocity_schedule
+            if goal_gap < ob.radius:
                 problems.append(
                     (("goal", "position"),
                      f"goal lies inside the body of {label} at ({ox:g}, {oy:g}); a goal inside "
                      f"its influence is allowed, inside its body it is unreachable")
+                )
+            elif (static and self.goal.velocity == (0.0, 0.0)
+                  and goal_gap < ob.radius + self.robot.radius - self.goal.tolerance):
+                problems.append(
+                    (("goal", "position"),
+                     f"goal is {goal_gap:.3g} units from the centre of {label}: the robot "
+                     f"(radius {self.robot.radius:g}) cannot get within the tolerance "
+                     f"{self.goal.tolerance:g} without touching it")
                 )
         if problems:
             raise Located(problems)
@@ -375,7 +396,12 @@ def _obstacle_label(i: int, ob: Obstacle) -> str:
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader reading YAML 1.2 floats: PyYAML's 1.1 rules read `1e3` as a string."""
+    """SafeLoader with the YAML 1.2 core schema's numbers and booleans.
+
+    PyYAML follows YAML 1.1: `1e3` is a string, `010` is octal 8, `1:30` is 90 (base 60), and
+    `no`/`on` are booleans. Here `1e3` and `5e-2` are floats, `010` is ten, `0o10` octal,
+    `0x10` hex, and only true/false (any case style) are booleans.
+    """
 
 
 _FLOAT_RE = re.compile(
@@ -386,11 +412,28 @@ _FLOAT_RE = re.compile(
     |\.(?:nan|NaN|NAN))$""",
     re.X,
 )
+_INT_RE = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_BOOL_RE = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+_REPLACED = {"tag:yaml.org,2002:float", "tag:yaml.org,2002:int", "tag:yaml.org,2002:bool"}
 _Loader.yaml_implicit_resolvers = {
-    ch: [(tag, rx) for tag, rx in lst if tag != "tag:yaml.org,2002:float"]
+    ch: [(tag, rx) for tag, rx in lst if tag not in _REPLACED]
     for ch, lst in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_RE, list("-+0123456789."))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:int", _INT_RE, list("-+0123456789"))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:bool", _BOOL_RE, list("tTfF"))
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    text = str(loader.construct_scalar(node))
+    if text.startswith("0x"):
+        return int(text, 16)
+    if text.startswith("0o"):
+        return int(text[2:], 8)
+    return int(text, 10)  # "010" is ten in YAML 1.2
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 
 class ScenarioError(ValueError):

@@ -140,7 +140,9 @@ def test_metrics_are_consistent_with_the_record():
     assert math.isclose(m.sim_time, rec.t[-1])
     seg = np.diff(rec.robot, axis=0)
     assert math.isclose(m.path_length, np.linalg.norm(seg, axis=1).sum())
-    assert math.isclose(m.min_clearance, rec.clearance.min())
+    # min_clearance also covers the closest approach between samples, within one step
+    step = np.linalg.norm(seg, axis=1).max()
+    assert rec.clearance.min() - step <= m.min_clearance <= rec.clearance.min()
     assert m.heading_smoothness >= 0 and m.mean_force > 0
 
 
@@ -189,7 +191,8 @@ def test_saturated_law_is_negative_gradient(seed):
         np.testing.assert_allclose((f1 + f2)[0], -grad, rtol=1e-5, atol=1e-6)
 
 
-SEEDS = range(5)
+# Seeds 0-7 were used to choose planner.length_unit (docs/model.md); test on others.
+SEEDS = range(100, 105)
 
 
 def _clean_success_rate(planner: str) -> float:
@@ -202,7 +205,7 @@ def _clean_success_rate(planner: str) -> float:
 
 
 def test_random_scenarios_fuzzy_clean_success_rate():
-    """Default gains on unseen cases of the paper's kinds (seeded): most are solved cleanly."""
+    """Default gains on cases of the paper's kinds not used for tuning: most solved cleanly."""
     rate = _clean_success_rate("fuzzy")
     assert rate >= 0.85, f"fuzzy clean-success rate {rate:.0%}"
 
@@ -224,3 +227,26 @@ def test_hot_path_forces_equal_full_forces(mode):
     rec = simulate(scn, "fuzzy").record
     np.testing.assert_allclose(rec.f_total, rec.f_att + rec.f_rep.sum(axis=1), rtol=1e-10,
                                atol=1e-9)
+
+
+def test_collision_between_samples_is_caught():
+    """A large dt steps the robot from one side of an obstacle to the other: the sampled
+    clearance never goes negative, the swept check still reports the collision."""
+    scn = _scn(robot={"start": [0, 0], "velocity": [1.0, 0]}, sim={"dt": 8.0, "max_steps": 50},
+               obstacles=[{"position": [12, 0.3], "radius": 1.0, "influence": 0.5}],
+               planner={"kind": "traditional", "eta": 1})
+    run = simulate(scn, "traditional")
+    assert (run.record.clearance > 0).all()
+    assert run.metrics.outcome == "collision" and run.metrics.collisions == 1
+    assert run.metrics.min_clearance <= 0
+    assert "between steps" in run.metrics.reason
+
+
+def test_swept_gap_closed_form():
+    from fuzzapf_cli.engine import swept_gap
+
+    rel = np.array([[-4.0, 1.0], [3.0, 0.0]])
+    disp = np.array([[8.0, 0.0], [1.0, 0.0]])
+    gap, frac = swept_gap(rel, disp, np.array([0.5, 0.5]))
+    np.testing.assert_allclose(gap, [0.5, 2.5])  # passes at distance 1; moves away from 3
+    np.testing.assert_allclose(frac, [0.5, 0.0])

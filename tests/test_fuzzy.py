@@ -358,8 +358,10 @@ def test_no_rule_fires_gives_midpoint() -> None:
 
 def test_to_dict_contract_shape(ctls: dict[str, Controller]) -> None:
     d = ctls["eta"].to_dict()
-    assert set(d) == {"inputs", "output", "rules", "and", "implication", "aggregation",
+    assert set(d) >= {"inputs", "output", "rules", "and", "implication", "aggregation",
                       "defuzzification", "resolution"}
+    assert (d["centroid_rule"], d["inputs_outside_universe"], d["no_rule_fires"]) == (
+        "trapezoidal", "clipped", "universe_midpoint")
     assert (d["and"], d["implication"], d["aggregation"], d["defuzzification"]) == (
         "min", "min", "max", "centroid")
     assert d["resolution"] == 1001

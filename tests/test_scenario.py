@@ -55,6 +55,15 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("touching-at-start", MINIMAL + "obstacles:\n  - {position: [1.0, 0], radius: 0.5}\n", 1,
+     "robot.start", "bodies touch"),
+    ("goal-only-in-contact", "robot: {start: [0, 0]}\ngoal: {position: [10, 10], tolerance: 0.2}"
+     "\nobstacles:\n  - {position: [10.7, 10], radius: 0.5}\n",
+     2, "goal.position", "cannot get within the tolerance"),
+    ("max-steps-absurd", MINIMAL + "sim: {max_steps: 1e12}\n", 3, "sim.max_steps",
+     "must be <="),
+    ("yes-is-not-a-bool", MINIMAL + "name: no\nplanner: {xi: yes}\n", 4, "planner.xi",
+     "must be a number"),
     ("obstacles-not-a-list", MINIMAL + "obstacles: {position: [1, 2]}\n", 3, "obstacles",
      "must be a list"),
     ("robot-not-a-mapping", "robot: [0, 0]\ngoal: {position: [1, 1]}\n", 1, "robot",
@@ -192,7 +201,7 @@ def test_console_script_gives_no_traceback(write_scenario):
 def test_help_explains_with_example(cli, command):
     result = cli(command, "--help")
     assert result.exit_code == 0
-    assert "Example" in result.stdout or "fuzzapf" in result.stdout
+    assert "Example" in result.stdout
 
 
 def test_committed_schema_is_current():
@@ -209,3 +218,39 @@ def test_recursive_alias_is_a_user_error(write_scenario, cli):
     path = write_scenario("robot: &r [*r]\ngoal: {position: [1, 1]}\n")
     result = cli("validate", path)
     assert result.exit_code == 2 and "recursive" in result.stdout
+
+
+def test_yaml_12_numbers(write_scenario):
+    scn = load_scenario(write_scenario(
+        "robot: {start: [010, 0x10], velocity: [0o10, 1_0.5]}\ngoal: {position: [100, 100]}\n"
+        "sim: {max_steps: 2e3, seed: 7.0}\nname: no\n"))
+    assert scn.robot.start == (10.0, 16.0)
+    assert scn.robot.velocity == (8.0, 10.5)
+    assert scn.sim.max_steps == 2000 and scn.sim.seed == 7
+    assert scn.name == "no"  # a string, not YAML 1.1's False
+
+
+def test_fractional_step_count_is_rejected(write_scenario):
+    with pytest.raises(ScenarioError, match="must be an integer"):
+        load_scenario(write_scenario(MINIMAL + "sim: {max_steps: 2.5}\n"))
+
+
+def test_internal_error_exits_1_without_traceback(monkeypatch, capsys):
+    """An unexpected exception inside a command: exit 1, one line, traceback only with --debug."""
+    from fuzzapf_cli import cli
+
+    def boom(*_a: object, **_k: object) -> None:
+        raise RuntimeError("kaboom")
+
+    monkeypatch.setattr(cli, "_simulate", boom)
+    monkeypatch.setattr(sys, "argv", ["fuzzapf", "run", "fig4_goal_near_obstacle", "--no-log"])
+    with pytest.raises(SystemExit) as info:
+        cli.main()
+    assert info.value.code == 1
+    err = capsys.readouterr().err
+    assert "internal error: RuntimeError: kaboom" in err and "Traceback" not in err
+    monkeypatch.setattr(sys, "argv", ["fuzzapf", "run", "fig4_goal_near_obstacle", "--no-log",
+                                      "--debug"])
+    monkeypatch.setitem(cli._DEBUG, "on", False)
+    with pytest.raises(RuntimeError, match="kaboom"):
+        cli.main()
