@@ -1,8 +1,9 @@
 # yaml-language-server: $schema=../docs/scenario.schema.json
 description: >-
-  Paper Fig. 6: three moving obstacles and a moving target, with the paper's positions and
-  velocities, xi = 100 and K_v = 60. Obstacle 1 crosses ahead, obstacle 2 comes head-on,
-  obstacle 3 moves with the target in front of the robot.
+  Paper Fig. 6 exactly as printed: three moving obstacles and a moving target, the paper's
+  positions and velocities, xi = 100 and K_v = 60. Under this simulator's motion model only
+  obstacle 3 (moving with the target) comes within its influence of the robot; obstacles 1
+  and 2 pass 8-10 units away. fig6_stages moves their start positions so every stage occurs.
 units: {meters_per_unit: 0.1}
 sim: {dt: 1.0, max_steps: 2000}
 robot:
