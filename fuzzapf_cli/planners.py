@@ -69,6 +69,23 @@ def heading(v: FloatArray, x: FloatArray, goal: FloatArray) -> FloatArray:
     return np.where((speed > 0.0)[..., None], u, to_goal)
 
 
+def reference_direction(w: World, reference: str) -> FloatArray:
+    """The direction θ and ΔV are measured from (..., 2), per `planner.theta_reference`.
+
+    "goal": the unit vector toward the goal, the robot's intended direction of motion (at
+    the goal itself: its heading). "heading": the direction of its current velocity. Near
+    an obstacle the velocity reverses every step in a period-2 bounce, so with "heading" θ
+    jumps between ≈ 0 and ≈ ±π and the asymmetric tables alternate between their largest
+    and smallest gains (docs/model.md, "Fuzzy inputs").
+    """
+    if reference == "heading":
+        return heading(w.v, w.x, w.goal)
+    dist, to_goal = fields.goal_geometry(w.x, w.goal)
+    if np.all(dist > 0.0):
+        return to_goal
+    return np.where((dist > 0.0)[..., None], to_goal, heading(w.v, w.x, w.goal))
+
+
 def fuzzy_inputs(
     world: World, rho: FloatArray, h: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -76,11 +93,12 @@ def fuzzy_inputs(
 
     - d = ρ, the surface-to-surface distance in metres (universe (0, 2) m); `rho` is passed
       in metres.
-    - θ = signed angle from the robot's heading to the direction robot → obstacle centre,
-      in (−π, π]; 0 means dead ahead, positive to the left (counter-clockwise).
-    - ΔV = (v − v0)·ĥ / (|v| + |v0|): the relative velocity along the robot's heading,
-      normalised into [−1, 1]. Positive: the robot gains on what lies ahead; negative:
-      what lies behind gains on the robot. (Table 2 fires its large gains for PBV ahead
+    - θ = signed angle from the reference direction ĥ (`reference_direction`: toward the
+      goal by default) to the direction robot → obstacle centre, in (−π, π]; 0 means dead
+      ahead, positive to the left (counter-clockwise).
+    - ΔV = (v − v0)·ĥ / (|v| + |v0|): the relative velocity along ĥ, normalised into
+      [−1, 1]. Positive: the robot gains on what lies ahead; negative: what lies behind
+      gains on the robot. (Table 2 fires its large gains for PBV ahead
       (θ ≈ 0) and NBV behind (θ ≈ ±π): exactly the closing cases under this reading.)
     """
     rel = world.obs_pos - world.x[..., None, :]
@@ -130,7 +148,7 @@ class BasePlanner:
         computed when the gains need them (d, theta, dv are then zeros)."""
         rho, n_hat = fields.obstacle_geometry(w.x, w.obs_pos, w.obs_radius, w.robot_radius)
         if full or self.needs_inputs:
-            h = heading(w.v, w.x, w.goal)
+            h = reference_direction(w, self.cfg.theta_reference)
             d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
         else:
             d = theta = dv = np.zeros_like(rho)

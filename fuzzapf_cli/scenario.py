@@ -330,6 +330,11 @@ class Planner(_Model):
         _D["planner"]["goal_factor"],
         description="Goal-distance factor of eq (5): min(rho_g/rho0, 1)^n or rho_g^n.",
     )
+    theta_reference: Literal["goal", "heading"] = Field(
+        _D["planner"]["theta_reference"],
+        description="Direction the fuzzy inputs theta and dv are measured from: toward the "
+        "goal, or along the robot's current velocity; see docs/model.md.",
+    )
     fuzzy: FuzzyConfig = Field(default_factory=_paper_fuzzy)
 
 

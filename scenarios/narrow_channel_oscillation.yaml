@@ -16,4 +16,4 @@ obstacles:
   - {position: [14, -1.8], radius: 0.5, influence: 5.0}
   - {position: [16, -1.8], radius: 0.5, influence: 5.0}
 planner: {kind: fuzzy}
-expect: {traditional: stuck, improved: stuck, fuzzy: stuck}
+expect: {traditional: stuck, improved: stuck, fuzzy: reached}

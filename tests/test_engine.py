@@ -250,3 +250,15 @@ def test_swept_gap_closed_form():
     gap, frac = swept_gap(rel, disp, np.array([0.5, 0.5]))
     np.testing.assert_allclose(gap, [0.5, 2.5])  # passes at distance 1; moves away from 3
     np.testing.assert_allclose(frac, [0.5, 0.0])
+
+
+def test_theta_is_measured_from_the_goal_direction_by_default():
+    """An obstacle straight between robot and goal has θ = 0 whatever the robot's velocity."""
+    scn = _scn(robot={"start": [0, 0], "velocity": [0, 0.5]},
+               obstacles=[{"position": [4, 0]}], sim={"max_steps": 1})
+    rec = simulate(scn, "fuzzy").record
+    assert rec.theta[0, 0] == pytest.approx(0.0)
+    heading = scn.model_copy(update={"planner": scn.planner.model_copy(
+        update={"theta_reference": "heading"})})
+    rec_h = simulate(heading, "fuzzy").record
+    assert rec_h.theta[0, 0] == pytest.approx(-math.pi / 2)  # obstacle to the right of +y

@@ -17,3 +17,4 @@ planner:
   velocity_repulsion: closing # reading of eq (10): closing | literal
   length_unit: 0.25           # metres per force-law length unit (docs/model.md, "Scale")
   goal_factor: saturated      # eq (5) goal factor: saturated min(rho_g/rho0, 1)^n | raw rho_g^n
+  theta_reference: goal       # fuzzy inputs theta, dv measured from: goal | heading
