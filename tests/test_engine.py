@@ -191,8 +191,9 @@ def test_saturated_law_is_negative_gradient(seed):
         np.testing.assert_allclose((f1 + f2)[0], -grad, rtol=1e-5, atol=1e-6)
 
 
-# Seeds 0-7 were used to choose planner.length_unit (docs/model.md); test on others.
-SEEDS = range(100, 105)
+# Seeds 0-7 chose planner.length_unit and 100-115 planner.theta_reference (docs/model.md);
+# test on seeds used for no choice.
+SEEDS = range(200, 205)
 
 
 def _clean_success_rate(planner: str) -> float:
