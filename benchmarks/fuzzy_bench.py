@@ -17,50 +17,19 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 import warnings
 from collections.abc import Callable
-from typing import Any
+from pathlib import Path
 
 import numpy as np
 
 from fuzzapf_cli.fuzzy import Controller, paper_controllers
-from fuzzapf_cli.scenario import ControllerSpec
 
-
-def skfuzzy_simulation(spec: ControllerSpec, resolution: int, n_antecedent: int = 10_001) -> Any:
-    """The controller in scikit-fuzzy (as in tests/test_fuzzy.py::_skfuzzy_sim).
-
-    Periodic Gaussians are given as membership arrays of the wrapped distance; fine antecedent
-    universes because skfuzzy interpolates input memberships linearly.
-    """
-    import skfuzzy as fuzz
-    from skfuzzy import control as ctrl
-
-    def mf(var: Any, u: np.ndarray, s: Any) -> np.ndarray:
-        if s.mf == "gauss":
-            dist = u - s.mean
-            if var.period is not None:
-                dist = (dist + var.period / 2) % var.period - var.period / 2
-            return np.exp(-0.5 * (dist / s.sigma) ** 2)
-        return (fuzz.trimf if s.mf == "tri" else fuzz.trapmf)(u, list(s.points))
-
-    ants = []
-    for var in spec.inputs:
-        ant = ctrl.Antecedent(np.linspace(*var.universe, n_antecedent), var.name)
-        for s in var.sets:
-            ant[s.name] = mf(var, ant.universe, s)
-        ants.append(ant)
-    out = spec.output
-    con = ctrl.Consequent(np.linspace(*out.universe, resolution), out.name)
-    for s in out.sets:
-        con[s.name] = mf(out, con.universe, s)
-    rules = [
-        ctrl.Rule(ants[0][spec.inputs[0].sets[i].name] & ants[1][spec.inputs[1].sets[j].name],
-                  con[out.sets[k].name])
-        for i, row in enumerate(spec.rule_indices()) for j, k in enumerate(row)
-    ]
-    return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=False)
+# the same scikit-fuzzy reference the tests use
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from skfuzzy_reference import skfuzzy_simulation
 
 
 def best_of(fn: Callable[[], object], repeat: int) -> float:

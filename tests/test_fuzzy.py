@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from skfuzzy_reference import skfuzzy_simulation
 
 from fuzzapf_cli.fuzzy import Controller, controllers_from_config, paper_controllers
 from fuzzapf_cli.scenario import ControllerSpec, FuzzyConfig
@@ -397,44 +398,6 @@ def test_to_dict_round_trip(ctls: dict[str, Controller], which: str) -> None:
 # --------------------------------------------------------------------------- scikit-fuzzy
 
 
-def _skfuzzy_sim(spec: ControllerSpec, resolution: int, n_antecedent: int = 10_001) -> Any:
-    """The same controller in scikit-fuzzy, built from the spec independently of fuzzy.py.
-
-    skfuzzy has no periodic MFs: a periodic Gaussian is given as the membership array of the
-    wrapped distance. Input memberships are interpolated linearly from the sampled universe,
-    hence the fine antecedent universes. One simulation per control system (stale state).
-    """
-    import skfuzzy as fuzz
-    from skfuzzy import control as ctrl
-
-    def mf(var: Any, u: np.ndarray, s: Any) -> np.ndarray:
-        if s.mf == "gauss":
-            dist = u - s.mean
-            if var.period is not None:
-                dist = (dist + var.period / 2) % var.period - var.period / 2
-            return np.exp(-0.5 * (dist / s.sigma) ** 2)
-        assert var.period is None, "periodic tri/trap not needed here"
-        return (fuzz.trimf if s.mf == "tri" else fuzz.trapmf)(u, list(s.points))
-
-    ants = []
-    for var in spec.inputs:
-        ant = ctrl.Antecedent(np.linspace(*var.universe, n_antecedent), var.name)
-        for s in var.sets:
-            ant[s.name] = mf(var, ant.universe, s)
-        ants.append(ant)
-    out = spec.output
-    con = ctrl.Consequent(np.linspace(*out.universe, resolution), out.name,
-                          defuzzify_method="centroid")
-    for s in out.sets:
-        con[s.name] = mf(out, con.universe, s)
-    rules = [
-        ctrl.Rule(ants[0][spec.inputs[0].sets[i].name] & ants[1][spec.inputs[1].sets[j].name],
-                  con[out.sets[k].name])
-        for i, row in enumerate(spec.rule_indices()) for j, k in enumerate(row)
-    ]
-    return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=False)
-
-
 def _skfuzzy_eval(sim: Any, spec: ControllerSpec, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
     n1, n2, no = spec.inputs[0].name, spec.inputs[1].name, spec.output.name
     out = []
@@ -452,7 +415,7 @@ def test_matches_scikit_fuzzy(ctls: dict[str, Controller], which: str) -> None:
     pytest.importorskip("skfuzzy", reason="scikit-fuzzy (test extra) is not installed")
     c = Controller.from_spec(_tri_trap_spec(), 1001) if which == "tri_trap" else ctls[which]
     spec = c.spec
-    sim = _skfuzzy_sim(spec, c.resolution)
+    sim = skfuzzy_simulation(spec, c.resolution)
     rng = np.random.default_rng(2024)
     n = 50 if which == "tri_trap" else 100  # ~25–50 ms per point in skfuzzy
     x1 = rng.uniform(*spec.inputs[0].universe, n)
