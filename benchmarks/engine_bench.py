@@ -18,17 +18,44 @@ from fuzzapf_cli.engine import simulate
 from fuzzapf_cli.scenario import Scenario
 
 
-def scenario(k: int, steps: int) -> Scenario:
-    """k static obstacles on a ring far from the path, so every run lasts `steps` steps."""
+def scenario(k: int, steps: int, near: bool = False) -> Scenario:
+    """k static obstacles on a ring beside the path, so every run lasts `steps` steps.
+
+    near=False: all outside their influence (the engine skips their repulsion, as it may).
+    near=True: influence so large that every obstacle acts at every step (the worst case).
+    """
     ang = np.linspace(0, 2 * np.pi, k, endpoint=False)
-    obs = [{"position": [float(200 + 50 * np.cos(a)), float(200 + 50 * np.sin(a))]}
-           for a in ang]
+    influence = 10_000.0 if near else 5.0
+    obs = [{"position": [float(200 + 50 * np.cos(a)), float(200 + 50 * np.sin(a))],
+            "influence": influence} for a in ang]
     return Scenario.model_validate({
         "robot": {"start": [0, 0], "velocity": [0.01, 0.0]},
         "goal": {"position": [1000, 0]},
         "obstacles": obs,
         "sim": {"max_steps": steps},
     })
+
+
+def corridor(repeat: int = 1) -> Scenario:
+    """A typical scene: 10 obstacles alternating 3 units either side of the straight path,
+    8 units apart, so one or two act on the robot at a time. The run ends at the goal."""
+    obs = [{"position": [10.0 + 8.0 * i, 3.0 if i % 2 else -3.0]} for i in range(10)]
+    return Scenario.model_validate({
+        "robot": {"start": [0, 0], "velocity": [0.5, 0.0]},
+        "goal": {"position": [100.0 * repeat, 0.0]},
+        "obstacles": obs,
+        "sim": {"max_steps": 100_000},
+    })
+
+
+def typical(planner: str, repeats: int = 5) -> float:
+    scn = corridor()
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run = simulate(scn, planner)
+        best = max(best, run.metrics.steps / (time.perf_counter() - t0))
+    return best
 
 
 def floor(k: int, steps: int) -> float:
@@ -51,8 +78,8 @@ def floor(k: int, steps: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def engine(planner: str, k: int, steps: int, repeats: int = 3) -> float:
-    scn = scenario(k, steps)
+def engine(planner: str, k: int, steps: int, repeats: int = 3, near: bool = False) -> float:
+    scn = scenario(k, steps, near)
     best = 0.0
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -88,21 +115,36 @@ def main() -> None:
     steps = args.steps
     floor10 = max(floor(10, steps) for _ in range(3))
     print(f"floor (bare numpy traditional force sum), 10 obstacles: {floor10:,.0f} steps/s")
-    print(f"{'obstacles':>9} {'planner':>12} {'steps/s':>10} {'x floor@10':>10} {'us/step':>8}")
+    print("steps/s (x floor@10, us/step); 'far': no obstacle within its influence, "
+          "'near': every obstacle within it at every step")
+    print(f"{'obstacles':>9} {'planner':>12} {'far':>28} {'near':>28}")
     for k in (1, 10, 100, 1000):
+        n = steps if k < 1000 else steps // 4
         for planner in ("traditional", "improved", "fuzzy"):
-            rate = engine(planner, k, steps if k < 1000 else steps // 4)
-            print(f"{k:>9} {planner:>12} {rate:>10,.0f} {rate / floor10:>10.2f} "
-                  f"{1e6 / rate:>8.1f}")
+            cells = []
+            for near in (False, True):
+                rate = engine(planner, k, n, near=near)
+                cells.append(f"{rate:>10,.0f} ({rate / floor10:4.2f}x, {1e6 / rate:6.1f})")
+            print(f"{k:>9} {planner:>12} {cells[0]:>28} {cells[1]:>28}")
     print("lockstep batch of 1000 episodes x 10 obstacles, all inside influence "
           "(planner forces only):")
     for planner in ("traditional", "improved", "fuzzy"):
         rate = batched(planner, 1000, 10)
         print(f"{'':>9} {planner:>12} {rate:>10,.0f} episode-steps/s "
               f"({rate / floor10:.1f}x floor@10)")
-    t10 = engine("traditional", 10, steps) / floor10
-    f10 = engine("fuzzy", 10, steps) / floor10
-    print(f"goals at 10 obstacles: traditional {t10:.2f}x (>= 0.5), fuzzy {f10:.2f}x (>= 0.25)")
+    print("typical scene (10 obstacles beside the path, 1-2 acting at a time, run to the "
+          "goal):")
+    for planner in ("traditional", "improved", "fuzzy"):
+        rate = typical(planner)
+        print(f"{'':>9} {planner:>12} {rate:>10,.0f} steps/s ({rate / floor10:.2f}x floor@10)")
+    t10, f10 = typical("traditional") / floor10, typical("fuzzy") / floor10
+    print(f"goals at 10 obstacles (typical): traditional {t10:.2f}x (>= 0.5), fuzzy {f10:.2f}x "
+          "(>= 0.25)")
+    for near in (False, True):
+        t10 = engine("traditional", 10, steps, near=near) / floor10
+        f10 = engine("fuzzy", 10, steps, near=near) / floor10
+        print(f"goals at 10 obstacles ({'near' if near else 'far'}): traditional {t10:.2f}x "
+              f"(>= 0.5), fuzzy {f10:.2f}x (>= 0.25)")
 
 
 if __name__ == "__main__":

@@ -199,6 +199,7 @@ def simulate(
     goal_moves = bool(v_goal.any())
     obs_vel_m = obs_vel * m
     obs_step = obs_vel_m * dt
+    obs_speed_max = float(np.hypot(obs_vel_m[:, 0], obs_vel_m[:, 1]).max()) if k else 0.0
     robot_r_m = robot_r * m
     reach_m = obs_r_m + robot_r_m
     swept: tuple[int, float] | None = None
@@ -230,7 +231,8 @@ def simulate(
         if dist <= tol_m:
             outcome, reason = "reached", f"within {tol:g} of the goal at t = {t:g} s"
             break
-        if k and f.rho.min() <= 0.0:
+        rho_min = float(f.rho.min()) if k else math.inf
+        if rho_min <= 0.0:
             i = int(f.rho.argmin())
             outcome, reason = "collision", f"touched obstacles[{i}] at t = {t:g} s"
             break
@@ -265,7 +267,9 @@ def simulate(
             if max_speed_m is not None and v_norm > max_speed_m:
                 v_new = v_new * (max_speed_m / v_norm)
         v = v_new
-        if k:  # overlap between the two samples of this step (the sampled check misses it)
+        # Overlap between the two samples of this step (the sampled check misses it); only
+        # possible when some gap is smaller than how far the bodies can move in the step.
+        if k and rho_min <= (math.hypot(v[0], v[1]) + obs_speed_max) * dt:
             gap, frac = swept_gap(x - obs, v * dt - obs_step, reach_m)
             j = int(gap.argmin())
             if gap[j] <= 0.0:
@@ -278,6 +282,7 @@ def simulate(
         if vel_sched.apply(step * dt, obs_vel):
             obs_vel_m = obs_vel * m
             obs_step = obs_vel_m * dt
+            obs_speed_max = float(np.hypot(obs_vel_m[:, 0], obs_vel_m[:, 1]).max())
 
     n = step + 1
     # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded

@@ -38,6 +38,7 @@ Batches run in chunks, so memory stays a few MB whatever the batch size.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -409,16 +410,24 @@ def _var_dict(var: FuzzyVariable) -> dict[str, Any]:
 
 
 def controllers_from_config(cfg: FuzzyConfig) -> dict[str, Controller]:
-    """Both controllers of a scenario's ``planner.fuzzy`` block, keyed "eta" and "k_v_rep"."""
-    return {
-        "eta": Controller.from_spec(cfg.eta, cfg.resolution),
-        "k_v_rep": Controller.from_spec(cfg.k_v_rep, cfg.resolution),
-    }
+    """Both controllers of a scenario's ``planner.fuzzy`` block, keyed "eta" and "k_v_rep".
+
+    Compiling takes a few milliseconds, as much as a short run, so compiled controllers are
+    shared between runs with equal configurations (they are immutable: read-only arrays).
+    """
+    return dict(_compiled(cfg.model_dump_json()))
+
+
+@lru_cache(maxsize=64)
+def _compiled(cfg_json: str) -> tuple[tuple[str, Controller], ...]:
+    cfg = FuzzyConfig.model_validate_json(cfg_json)
+    return (("eta", Controller.from_spec(cfg.eta, cfg.resolution)),
+            ("k_v_rep", Controller.from_spec(cfg.k_v_rep, cfg.resolution)))
 
 
 def paper_controllers() -> dict[str, Controller]:
     """The paper's controllers: "eta" (d, θ) → η, Table 1; "k_v_rep" (ΔV, θ) → K'_v, Table 2.
 
-    A fresh pair each call (compiling takes about a millisecond).
+    A new dict each call; the compiled controllers in it are shared (immutable).
     """
     return controllers_from_config(FuzzyConfig.model_validate({}))

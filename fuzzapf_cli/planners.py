@@ -144,21 +144,45 @@ class BasePlanner:
         raise NotImplementedError
 
     def forces(self, w: World, *, full: bool = True) -> Forces:
-        """Forces at `w`. With `full=False` (the engine's hot path) the fuzzy inputs are only
-        computed when the gains need them (d, theta, dv are then zeros)."""
+        """Forces at `w`, with every per-obstacle quantity.
+
+        `full=False` is the engine's hot path: only what moves the robot is computed. Outside
+        its influence ρ0 an obstacle adds exactly 0 to every repulsive term whatever its gains
+        (`active`), so the fuzzy inputs and controllers are evaluated only when some obstacle
+        is active, and nothing repulsive is computed when none is. d, theta, dv (and the gains
+        of inactive obstacles) are then zeros; the engine recomputes them for the record.
+        """
         rho, n_hat = fields.obstacle_geometry(w.x, w.obs_pos, w.obs_radius, w.robot_radius)
-        if full or self.needs_inputs:
+        if full:
             h = reference_direction(w, self.cfg.theta_reference)
             d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
-        else:
-            d = theta = dv = np.zeros_like(rho)
-        if full or not self.needs_inputs:
             eta, k_v_rep = self.gains(d, theta, dv)
-        else:  # hot path: evaluate the controllers only where their output has an effect
-            # (the literal reading of eq 10 acts at any distance, so then all are active)
-            active = (rho < w.rho0 if self.cfg.velocity_repulsion == "closing"
-                      else np.ones_like(rho, dtype=bool))
+            return self._compose(w, rho, n_hat, eta, k_v_rep, d, theta, dv)
+        zeros = np.zeros_like(rho)
+        active = self.active(w, rho)
+        if not active.any():
+            att = self.attraction(w)
+            return Forces(att, np.zeros_like(n_hat), att, zeros, zeros, zeros, zeros, zeros,
+                          rho)
+        if self.needs_inputs:
+            h = reference_direction(w, self.cfg.theta_reference)
+            d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
             eta, k_v_rep = self.active_gains(d, theta, dv, active)
+        else:
+            d = theta = dv = zeros
+            eta, k_v_rep = self.gains(zeros, zeros, zeros)
+        return self._compose(w, rho, n_hat, eta, k_v_rep, d, theta, dv)
+
+    def active(self, w: World, rho: FloatArray) -> FloatArray:
+        """Obstacles whose repulsion can be non-zero: inside ρ0 — or all of them when the
+        literal reading of eq (10) makes the velocity term act at any distance."""
+        if self.uses_velocity and self.cfg.velocity_repulsion == "literal":
+            return np.ones_like(rho, dtype=bool)
+        return rho < w.rho0
+
+    def _compose(self, w: World, rho: FloatArray, n_hat: FloatArray, eta: FloatArray,
+                 k_v_rep: FloatArray, d: FloatArray, theta: FloatArray,
+                 dv: FloatArray) -> Forces:
         att = self.attraction(w)
         rep = self.repulsion(w, rho, n_hat, eta, k_v_rep)
         total = att + rep.sum(axis=-2)
