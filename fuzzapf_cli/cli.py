@@ -9,7 +9,6 @@ from __future__ import annotations
 import difflib
 import json
 import math
-import re
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -40,6 +39,7 @@ from .scenario import (
     Scenario,
     ScenarioError,
     bundled_scenarios,
+    file_stem,
     load_scenario,
     resolve_scenario,
 )
@@ -255,18 +255,21 @@ def _check_planner(name: str) -> str:
 
 def _log_path(scn: Scenario, planner: str) -> Path:
     """Default log location: runs/<scenario>-<planner>.mcap under the current directory."""
-    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", f"{scn.name or 'scenario'}-{planner}")
-    return Path("runs") / f"{stem}.mcap"
+    return Path("runs") / f"{file_stem(scn.name)}-{file_stem(planner)}.mcap"
 
 
-def _simulate(scn: Scenario, planner: str | None,
+def _simulate(scn: Scenario, planner: str | None, source: str,
               progress: Callable[[int, int], None] | None = None) -> Run:
+    """Run the engine; a scenario that cannot be simulated is a user error naming `source`."""
     from .engine import simulate
 
     with warnings.catch_warnings():
         # overflow shows up as a SimulationError with a message; numpy's warnings are noise
         warnings.simplefilter("ignore", RuntimeWarning)
-        return simulate(scn, planner, progress=progress)
+        try:
+            return simulate(scn, planner, progress=progress)
+        except SimulationError as exc:
+            raise UserError(f"{source}: {exc}") from None
 
 
 def _write_log(run_: Run, path: Path) -> str:
@@ -319,7 +322,7 @@ def run(
             raise UserError("--out and --no-log contradict each other; pass one of them")
         scn = _load(scenario)
         with StepProgress(err, f"{scn.name} · {planner or scn.planner.kind}") as bar:
-            result = _simulate(scn, planner, bar)
+            result = _simulate(scn, planner, str(resolve_scenario(scenario)), bar)
         log = None if no_log else _write_log(result, out_path or _log_path(scn, result.planner))
     summary = run_summary(result, log)
     info = err if as_json else out
@@ -380,21 +383,26 @@ def compare(
         refs = list(dict.fromkeys(scenario)) if scenario else list(bundled_scenarios())
         if not refs:
             raise UserError("no scenarios: pass --scenario FILE (no bundled scenarios found)")
+        # the same file named twice (by name and by path) runs once
+        by_path = {resolve_scenario(ref).resolve(): ref for ref in reversed(refs)}
+        refs = [ref for ref in refs if by_path[resolve_scenario(ref).resolve()] == ref]
         scns = [_load(ref) for ref in refs]
         seen: dict[str, str] = {}
         for ref, scn in zip(refs, scns, strict=True):
-            if scn.name in seen:
-                raise UserError(f"{seen[scn.name]} and {ref} are both named {scn.name!r}; their "
-                                "logs and rows would mix. Give one of them another `name:`")
-            seen[str(scn.name)] = ref
+            stem = file_stem(scn.name)
+            if stem in seen:
+                raise UserError(f"{seen[stem]} and {ref} would write the same files "
+                                f"(scenario names {stem!r}); give one of them another `name:`")
+            seen[stem] = ref
         summaries: list[dict[str, object]] = []
         by_scn: dict[str, list[Run]] = {}
-        jobs = [(scn, name) for scn in scns for name in names]
+        jobs = [(ref, scn, name) for ref, scn in zip(refs, scns, strict=True)
+                for name in names]
         with StepProgress(err, "compare", total=len(jobs)) as bar:
-            for scn, name in jobs:
+            for ref, scn, name in jobs:
                 if len(scns) > 1:
                     bar.describe(f"{scn.name} · {name}")
-                result = _simulate(scn, name)
+                result = _simulate(scn, name, str(resolve_scenario(ref)))
                 log = None if no_log else _write_log(result, _log_path(scn, name))
                 summaries.append(run_summary(result, log))
                 if plot_dir is not None:
@@ -611,8 +619,9 @@ def main() -> None:
     `--debug` may stand anywhere on the command line (not only before the command).
     """
     args = sys.argv[1:]
-    if "--debug" in args:  # the root option, wherever it was typed
-        args = ["--debug", *(a for a in args if a != "--debug")]
+    head = args[: args.index("--")] if "--" in args else args
+    if "--debug" in head:  # the root option, wherever it was typed (before a `--`)
+        args = ["--debug", *(a for a in head if a != "--debug"), *args[len(head):]]
     try:
         app(args=args, prog_name="fuzzapf")
     except Exception as exc:

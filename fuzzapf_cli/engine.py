@@ -119,6 +119,18 @@ def swept_gap(rel: FloatArray, disp: FloatArray, reach: FloatArray) -> tuple[Flo
     return gap - reach, frac
 
 
+def first_contact(rel: FloatArray, disp: FloatArray, reach: float) -> float:
+    """Fraction of the step at which |rel + s·disp| first equals `reach` (s in [0, 1]):
+    the smaller root of |d|²s² + 2(a·d)s + |a|² − R² = 0; 0 if already touching."""
+    dd = float(disp @ disp)
+    ad = float(rel @ disp)
+    c = float(rel @ rel) - reach * reach
+    if c <= 0.0 or dd == 0.0:
+        return 0.0
+    disc = max(ad * ad - dd * c, 0.0)
+    return min(max((-ad - math.sqrt(disc)) / dd, 0.0), 1.0)
+
+
 def cruise_speed(scn: Scenario) -> float:
     """The robot's speed (units/s): `robot.speed`, else |velocity|, else max_speed, capped."""
     r = scn.robot
@@ -203,7 +215,7 @@ def simulate(
     robot_r_m = robot_r * m
     reach_m = obs_r_m + robot_r_m
     swept: tuple[int, float] | None = None
-    window = max(1, math.ceil(STUCK_WINDOW_S / dt))
+    window = max(1, math.ceil(min(STUCK_WINDOW_S / dt, max_steps + 1)))
     best = math.hypot(goal[0] - x[0], goal[1] - x[1])
     best_step = 0
     progress_eps = STUCK_PROGRESS * speed_m * dt
@@ -224,8 +236,8 @@ def simulate(
 
         if swept is not None:
             i, when = swept
-            outcome, reason = "collision", (f"passed through obstacles[{i}] between steps, at "
-                                            f"t = {when:.4g} s")
+            outcome, reason = "collision", (f"passed through obstacles[{i}] between steps "
+                                            f"(first contact at t = {when:.4g} s)")
             break
         dist = math.hypot(goal[0] - x[0], goal[1] - x[1])
         if dist <= tol_m:
@@ -270,10 +282,14 @@ def simulate(
         # Overlap between the two samples of this step (the sampled check misses it); only
         # possible when some gap is smaller than how far the bodies can move in the step.
         if k and rho_min <= (math.hypot(v[0], v[1]) + obs_speed_max) * dt:
-            gap, frac = swept_gap(x - obs, v * dt - obs_step, reach_m)
-            j = int(gap.argmin())
-            if gap[j] <= 0.0:
-                swept = (j, t + frac[j] * dt)
+            rel, disp = x - obs, v * dt - obs_step
+            gap, _ = swept_gap(rel, disp, reach_m)
+            end = np.hypot(rel[:, 0] + disp[:, 0], rel[:, 1] + disp[:, 1]) - reach_m
+            # only what the next row's sampled check cannot see: clear at both ends
+            through = (gap <= 0.0) & (end > 0.0)
+            if through.any():
+                j = int(np.flatnonzero(through)[0])
+                swept = (j, t + first_contact(rel[j], disp[j], reach_m[j]) * dt)
         x = x + v * dt
         if goal_moves:
             goal = goal + vg_dt

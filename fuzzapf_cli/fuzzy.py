@@ -253,8 +253,7 @@ class Controller:
         dense_chunk = max(1, _DENSE_SAMPLES // self._mu_used.size)
         self._chunk = _CHUNK if self._cake is not None else dense_chunk
 
-        for a in (self._y, self._mu_used, self._mu_out, self._weights):
-            a.setflags(write=False)
+        _freeze(self, *self._mf, self._mf_out, self._cake)
 
     # ------------------------------------------------------------------ construction
 
@@ -409,25 +408,46 @@ def _var_dict(var: FuzzyVariable) -> dict[str, Any]:
     }
 
 
+def _freeze(*objs: Any) -> None:
+    """Make every array held by `objs` read-only: compiled controllers can then be shared."""
+    for obj in objs:
+        if obj is None:
+            continue
+        names = getattr(obj, "__slots__", ()) or vars(obj)
+        for name in names:
+            value = getattr(obj, name, None)
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+
+
 def controllers_from_config(cfg: FuzzyConfig) -> dict[str, Controller]:
     """Both controllers of a scenario's ``planner.fuzzy`` block, keyed "eta" and "k_v_rep".
 
-    Compiling takes a few milliseconds, as much as a short run, so compiled controllers are
-    shared between runs with equal configurations (they are immutable: read-only arrays).
+    Newly compiled objects each call (a few milliseconds); see `shared_controllers`.
+    """
+    return {
+        "eta": Controller.from_spec(cfg.eta, cfg.resolution),
+        "k_v_rep": Controller.from_spec(cfg.k_v_rep, cfg.resolution),
+    }
+
+
+def shared_controllers(cfg: FuzzyConfig) -> dict[str, Controller]:
+    """Like `controllers_from_config`, but compiled once per distinct configuration.
+
+    Compiling costs as much as a short run, so the planners share compiled controllers
+    between runs. Their arrays are read-only; do not change their `spec` either.
     """
     return dict(_compiled(cfg.model_dump_json()))
 
 
 @lru_cache(maxsize=64)
 def _compiled(cfg_json: str) -> tuple[tuple[str, Controller], ...]:
-    cfg = FuzzyConfig.model_validate_json(cfg_json)
-    return (("eta", Controller.from_spec(cfg.eta, cfg.resolution)),
-            ("k_v_rep", Controller.from_spec(cfg.k_v_rep, cfg.resolution)))
+    return tuple(controllers_from_config(FuzzyConfig.model_validate_json(cfg_json)).items())
 
 
 def paper_controllers() -> dict[str, Controller]:
     """The paper's controllers: "eta" (d, θ) → η, Table 1; "k_v_rep" (ΔV, θ) → K'_v, Table 2.
 
-    A new dict each call; the compiled controllers in it are shared (immutable).
+    Newly compiled each call, so callers may do as they like with them.
     """
     return controllers_from_config(FuzzyConfig.model_validate({}))

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import fields
-from .fuzzy import Controller, controllers_from_config
+from .fuzzy import Controller, shared_controllers
 from .scenario import Planner as PlannerConfig
 
 FloatArray = NDArray[np.float64]
@@ -175,7 +175,8 @@ class BasePlanner:
 
     def active(self, w: World, rho: FloatArray) -> FloatArray:
         """Obstacles whose repulsion can be non-zero: inside ρ0 — or all of them when the
-        literal reading of eq (10) makes the velocity term act at any distance."""
+        literal reading of eq (10) makes the velocity term act at any distance. A planner
+        with a longer-range law must override this, or the hot path drops that force."""
         if self.uses_velocity and self.cfg.velocity_repulsion == "literal":
             return np.ones_like(rho, dtype=bool)
         return rho < w.rho0
@@ -238,7 +239,7 @@ class FuzzyPlanner(ImprovedPlanner):
 
     def __init__(self, cfg: PlannerConfig) -> None:
         super().__init__(cfg)
-        ctl: dict[str, Controller] = controllers_from_config(cfg.fuzzy)
+        ctl: dict[str, Controller] = shared_controllers(cfg.fuzzy)
         self.eta_ctl, self.k_v_ctl = ctl["eta"], ctl["k_v_rep"]
 
     def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
@@ -246,8 +247,8 @@ class FuzzyPlanner(ImprovedPlanner):
 
     def active_gains(self, d, theta, dv, active):  # type: ignore[no-untyped-def]
         """Gains only where `active` (inside ρ0); 0 elsewhere, where every repulsive term is
-        0 whatever the gain. Same values as `gains` where active: the controller is a pure
-        function evaluated point by point."""
+        0 whatever the gain. Where active they equal `gains` to rounding: the controller picks
+        its centroid algorithm by batch size, and the two agree to about 1e-12."""
         eta, k_v = np.zeros_like(d), np.zeros_like(d)
         if active.any():
             eta[active] = self.eta_ctl.evaluate(d[active], theta[active])

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import difflib
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -28,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .engine import Record, Run
-from .scenario import Scenario
+from .scenario import Scenario, file_stem
 
 if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up front
     from matplotlib.axes import Axes
@@ -1179,8 +1178,8 @@ def plot_runs(runs: list[PlotRun], out: Path, *, panels: Sequence[str] = PANELS,
 
 
 def safe_stem(name: str) -> str:
-    """A file-name-safe version of a scenario name (same rule as the CLI's log names)."""
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", name) or "scenario"
+    """A file-name-safe version of a scenario name (the rule of the CLI's log names)."""
+    return file_stem(name)
 
 
 def plot_compare_dir(runs_by_scenario: Mapping[str, Sequence[PlotRun]], out_dir: Path,

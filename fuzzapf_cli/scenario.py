@@ -100,7 +100,8 @@ class Units(_Model):
 
 
 class Sim(_Model):
-    dt: Positive = Field(_D["sim"]["dt"], description="Time step in seconds.")
+    dt: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=1e-6)] = Field(
+        _D["sim"]["dt"], description="Time step in seconds (at least 1e-6).")
     max_steps: Annotated[Int, Field(gt=0, le=100_000_000)] = Field(
         _D["sim"]["max_steps"], description="Steps before the run ends as `timeout`."
     )
@@ -213,6 +214,9 @@ class FuzzyVariable(_Model):
             problems.append((("universe",), f"lower bound {lo:g} must be below upper {hi:g}"))
         seen: dict[str, int] = {}
         for i, s in enumerate(self.sets):
+            if isinstance(s, GaussSet) and lo < hi and s.sigma < 1e-9 * (hi - lo):
+                problems.append((("sets", i, "sigma"), f"sigma {s.sigma:g} is too small for "
+                                 f"the universe [{lo:g}, {hi:g}] (at least 1e-9 of its width)"))
             for label in (s.name, *s.aliases):
                 if label in seen:
                     problems.append(
@@ -404,22 +408,25 @@ class _Loader(yaml.SafeLoader):
     """SafeLoader with the YAML 1.2 core schema's numbers and booleans.
 
     PyYAML follows YAML 1.1: `1e3` is a string, `010` is octal 8, `1:30` is 90 (base 60), and
-    `no`/`on` are booleans. Here `1e3` and `5e-2` are floats, `010` is ten, `0o10` octal,
-    `0x10` hex, and only true/false (any case style) are booleans.
+    `no`/`on` are booleans, `2026-01-01` a date. Here `1e3` and `5e-2` are floats, `010` is
+    ten, `0o10` octal, `0x10` hex, only true/false (any case style) are booleans, and there
+    are no timestamps. As in YAML 1.2, numbers have no `_` separators.
     """
 
 
 _FLOAT_RE = re.compile(
-    r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    r"""^(?:[-+]?[0-9]+\.[0-9]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?[0-9]+[eE][-+]?[0-9]+
+    |[-+]?\.[0-9]+(?:[eE][-+]?[0-9]+)?
     |[-+]?\.(?:inf|Inf|INF)
     |\.(?:nan|NaN|NAN))$""",
     re.X,
 )
 _INT_RE = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
 _BOOL_RE = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
-_REPLACED = {"tag:yaml.org,2002:float", "tag:yaml.org,2002:int", "tag:yaml.org,2002:bool"}
+# YAML 1.2's core schema has no timestamps either: `name: 2026-01-01` stays a string.
+_REPLACED = {"tag:yaml.org,2002:float", "tag:yaml.org,2002:int", "tag:yaml.org,2002:bool",
+             "tag:yaml.org,2002:timestamp"}
 _Loader.yaml_implicit_resolvers = {
     ch: [(tag, rx) for tag, rx in lst if tag not in _REPLACED]
     for ch, lst in yaml.SafeLoader.yaml_implicit_resolvers.items()
@@ -517,7 +524,11 @@ def _compose(text: str, path: str) -> _Marked:
                 return out
             if isinstance(node, yaml.SequenceNode):
                 return [build(item, (*loc, i)) for i, item in enumerate(node.value)]
-            return loader.construct_object(node, deep=True)
+            try:
+                return loader.construct_object(node, deep=True)
+            except (ValueError, OverflowError) as exc:  # e.g. an integer of 5000 digits
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"cannot read this value: {exc}", node.start_mark) from None
 
         data = None if root is None else build(root, ())
     except yaml.MarkedYAMLError as exc:
@@ -712,6 +723,11 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 # --------------------------------------------------------------------------- bundled files
+
+
+def file_stem(name: str | None) -> str:
+    """A file-name-safe form of a scenario name, for log and figure names."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", name or "") or "scenario"
 
 
 def bundled_dir() -> Path:

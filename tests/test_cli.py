@@ -407,3 +407,27 @@ def test_fuzzy_surface_and_compare_plot_dir(cli, tmp_path):
     assert result.exit_code == 0
     assert json.loads(result.stdout)["results"]  # stdout stays pure JSON
     assert (figs / "fig4_goal_near_obstacle.png").stat().st_size > 10_000
+
+
+def test_compare_refuses_names_that_share_a_file(cli, write_scenario):
+    a = write_scenario("name: a b\nrobot: {start: [0, 0]}\ngoal: {position: [3, 0]}\n", "a")
+    b = write_scenario("name: a_b\nrobot: {start: [0, 0]}\ngoal: {position: [3, 0]}\n", "b")
+    result = cli("compare", "fuzzy", "-s", str(a), "-s", str(b), "--no-log")
+    assert result.exit_code == 2 and "same files" in result.stderr
+
+
+def test_compare_runs_a_file_given_twice_once(cli):
+    from fuzzapf_cli.scenario import bundled_scenarios
+
+    path = str(bundled_scenarios()["head_on"])
+    result = cli("compare", "fuzzy", "-s", "head_on", "-s", path, "--no-log", "--json")
+    assert result.exit_code == 0
+    assert len(json.loads(result.stdout)["results"]) == 1
+
+
+def test_overflowing_scenario_names_the_file(cli, write_scenario):
+    path = write_scenario("robot: {start: [0, 0], velocity: [0.5, 0]}\n"
+                          "goal: {position: [1e200, 0]}\nplanner: {xi: 1e300}\n")
+    result = cli("run", str(path), "--no-log")
+    assert result.exit_code == 2
+    assert str(path) in result.stderr and "overflow" in result.stderr

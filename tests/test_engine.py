@@ -263,3 +263,20 @@ def test_theta_is_measured_from_the_goal_direction_by_default():
         update={"theta_reference": "heading"})})
     rec_h = simulate(heading, "fuzzy").record
     assert rec_h.theta[0, 0] == pytest.approx(-math.pi / 2)  # obstacle to the right of +y
+
+
+def test_touching_at_a_sample_is_reported_as_touching():
+    """A slow robot that touches an obstacle at a sample: the sampled check reports it."""
+    scn = _scn(robot={"start": [0, 0], "velocity": [0.5, 0]}, sim={"dt": 0.1, "max_steps": 500},
+               obstacles=[{"position": [5, 0.0], "radius": 0.5, "influence": 0.01}],
+               planner={"kind": "traditional", "eta": 1e-9})
+    m = simulate(scn, "traditional").metrics
+    assert m.outcome == "collision" and "touched obstacles[0]" in m.reason
+
+
+def test_first_contact_time_is_the_entry_point():
+    from fuzzapf_cli.engine import first_contact
+
+    # from x = -4 to +4 past a disc of reach 1 at distance 0: enters at x = -1, s = 3/8
+    s = first_contact(np.array([-4.0, 0.0]), np.array([8.0, 0.0]), 1.0)
+    assert s == pytest.approx(3 / 8)

@@ -46,7 +46,7 @@ BAD = [
      "robot.start", "inside obstacles[0]"),
     ("goal-inside-body", MINIMAL + "obstacles:\n  - {position: [10, 10.2], radius: 1}\n", 2,
      "goal.position", "inside the body of obstacles[0]"),
-    ("zero-dt", MINIMAL + "sim: {dt: 0}\n", 3, "sim.dt", "must be > 0"),
+    ("zero-dt", MINIMAL + "sim: {dt: 0}\n", 3, "sim.dt", "must be >= 1e-06"),
     ("string-number", MINIMAL + "planner: {xi: fast}\n", 3, "planner.xi", "must be a number"),
     ("bad-mf-kind", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
      "        name: eta\n        universe: [1, 100]\n        sets:\n"
@@ -55,6 +55,13 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("dot-underscore", MINIMAL + "sim: {dt: ._}\n", 3, "sim.dt", "must be a number"),
+    ("huge-integer", MINIMAL + "sim: {seed: " + "9" * 5000 + "}\n", 3, "", "cannot read"),
+    ("tiny-dt", MINIMAL + "sim: {dt: 1e-320}\n", 3, "sim.dt", "must be >="),
+    ("tiny-sigma", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
+     "        name: eta\n        universe: [1, 100]\n        sets:\n"
+     "          - {name: NA, mf: gauss, mean: 1, sigma: 1e-200}\n", 10,
+     "planner.fuzzy.eta.output.sets[0].sigma", "too small"),
     ("touching-at-start", MINIMAL + "obstacles:\n  - {position: [1.0, 0], radius: 0.5}\n", 1,
      "robot.start", "bodies touch"),
     ("goal-only-in-contact", "robot: {start: [0, 0]}\ngoal: {position: [10, 10], tolerance: 0.2}"
@@ -222,10 +229,11 @@ def test_recursive_alias_is_a_user_error(write_scenario, cli):
 
 def test_yaml_12_numbers(write_scenario):
     scn = load_scenario(write_scenario(
-        "robot: {start: [010, 0x10], velocity: [0o10, 1_0.5]}\ngoal: {position: [100, 100]}\n"
-        "sim: {max_steps: 2e3, seed: 7.0}\nname: no\n"))
+        "robot: {start: [010, 0x10], velocity: [0o10, .5]}\ngoal: {position: [100, 100]}\n"
+        "sim: {max_steps: 2e3, seed: 7.0}\nname: no\ndescription: 2026-01-01\n"))
     assert scn.robot.start == (10.0, 16.0)
-    assert scn.robot.velocity == (8.0, 10.5)
+    assert scn.robot.velocity == (8.0, 0.5)
+    assert scn.description == "2026-01-01"  # no YAML 1.1 timestamps
     assert scn.sim.max_steps == 2000 and scn.sim.seed == 7
     assert scn.name == "no"  # a string, not YAML 1.1's False
 
