@@ -34,7 +34,8 @@ import os
 import re
 import struct
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
@@ -629,6 +630,23 @@ def _topics(summary: Any) -> dict[str, dict[str, Any]]:
     return out
 
 
+@contextmanager
+def _opened(p: Path) -> Iterator[tuple[Any, Any, dict[str, dict[str, str]]]]:
+    """(reader, summary, metadata) of an MCAP file; anything that goes wrong reading it, in
+    here or in the caller's block, becomes a LogError naming the file."""
+    try:
+        with p.open("rb") as f:
+            reader = make_reader(f, validate_crcs=True)
+            summary = reader.get_summary()
+            if summary is None:
+                raise LogError(f"{p}: MCAP file without a summary section (no index)")
+            yield reader, summary, {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    except LogError:
+        raise
+    except _CORRUPT as exc:
+        raise _corrupt(p, exc) from None
+
+
 def summarize_log(path: str | Path) -> dict[str, Any]:
     """What `fuzzapf inspect` prints; reads only the summary section and /summary.
 
@@ -636,21 +654,11 @@ def summarize_log(path: str | Path) -> dict[str, Any]:
     fuzzapf log); raises LogError for a missing, non-MCAP, truncated or corrupt file.
     """
     p = _check_file(path)
-    try:
-        with p.open("rb") as f:
-            reader = make_reader(f, validate_crcs=True)
-            summary = reader.get_summary()
-            if summary is None:
-                raise LogError(f"{p}: MCAP file without a summary section (no index)")
-            meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            result: dict[str, Any] | None = None
-            if any(ch.topic == "/summary" for ch in summary.channels.values()):
-                for _, _, msg in reader.iter_messages(topics=["/summary"]):
-                    result = json.loads(msg.data)
-    except LogError:
-        raise
-    except _CORRUPT as exc:
-        raise _corrupt(p, exc) from None
+    with _opened(p) as (reader, summary, meta):
+        result: dict[str, Any] | None = None
+        if any(ch.topic == "/summary" for ch in summary.channels.values()):
+            for _, _, msg in reader.iter_messages(topics=["/summary"]):
+                result = json.loads(msg.data)
     ours = meta.get("fuzzapf", {})
     metrics = result.get("metrics") if isinstance(result, dict) else None
     stats = summary.statistics
@@ -683,22 +691,16 @@ def _rebuild(kind: Kind, values: list[Any], n: int, k: int) -> np.ndarray:
 def read_log(path: str | Path) -> LoggedRun:
     """Load a fuzzapf log back into the per-step arrays the engine produced."""
     p = _check_file(path)
-    try:
-        with p.open("rb") as f:
-            reader = make_reader(f, validate_crcs=True)
-            summary = reader.get_summary()
-            if summary is None:
-                raise LogError(f"{p}: MCAP file without a summary section (no index)")
-            meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            ours = meta.get("fuzzapf")
-            if ours is None or not ours.get("format", "").startswith("fuzzapf-log/"):
-                raise LogError(f"{p}: an MCAP file, but not a fuzzapf log (no 'fuzzapf' "
-                               "metadata record)")
-            attached = {a.name: a.data for a in reader.iter_attachments()}
-            msgs: dict[str, list[tuple[int, bytes]]] = {t: [] for t in (*FLAT_TOPICS,
-                                                                        "/summary")}
-            for _, ch, msg in reader.iter_messages(topics=list(msgs)):
-                msgs[ch.topic].append((msg.sequence, msg.data))
+    with _opened(p) as (reader, summary, meta):
+        ours = meta.get("fuzzapf")
+        if ours is None or not ours.get("format", "").startswith("fuzzapf-log/"):
+            raise LogError(f"{p}: an MCAP file, but not a fuzzapf log (no 'fuzzapf' "
+                           "metadata record)")
+        attached = {a.name: a.data for a in reader.iter_attachments()}
+        msgs: dict[str, list[tuple[int, bytes]]] = {t: [] for t in (*FLAT_TOPICS,
+                                                                    "/summary")}
+        for _, ch, msg in reader.iter_messages(topics=list(msgs)):
+            msgs[ch.topic].append((msg.sequence, msg.data))
         n = int(ours["steps"]) + 1
         k = int(ours["obstacles"])
         decoded: dict[str, list[dict[str, Any]]] = {}
@@ -724,10 +726,6 @@ def read_log(path: str | Path) -> LoggedRun:
         yaml_bytes = attached.get("scenario.yaml")
         text = yaml_bytes.decode() if yaml_bytes is not None else meta.get(
             "scenario", {}).get("yaml", "")
-    except LogError:
-        raise
-    except _CORRUPT as exc:
-        raise _corrupt(p, exc) from None
     return LoggedRun(
         path=p,
         scenario_name=ours.get("scenario", ""),
