@@ -112,7 +112,7 @@ def _user_errors() -> Iterator[None]:
     except ScenarioError as exc:
         err.print(str(exc), style="red", markup=False, soft_wrap=True)
         raise typer.Exit(2) from None
-    except (UserError, SimulationError) as exc:
+    except UserError as exc:
         err.print(f"error: {exc}", style="red", markup=False, soft_wrap=True)
         raise typer.Exit(2) from None
 

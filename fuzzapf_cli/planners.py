@@ -250,9 +250,8 @@ class FuzzyPlanner(ImprovedPlanner):
         0 whatever the gain. Where active they equal `gains` to rounding: the controller picks
         its centroid algorithm by batch size, and the two agree to about 1e-12."""
         eta, k_v = np.zeros_like(d), np.zeros_like(d)
-        if active.any():
-            eta[active] = self.eta_ctl.evaluate(d[active], theta[active])
-            k_v[active] = self.k_v_ctl.evaluate(dv[active], theta[active])
+        eta[active] = self.eta_ctl.evaluate(d[active], theta[active])
+        k_v[active] = self.k_v_ctl.evaluate(dv[active], theta[active])
         return eta, k_v
 
 
