@@ -101,10 +101,10 @@ def batched(planner_name: str, episodes: int, k: int, repeats: int = 20) -> floa
     world = World(x, rng.uniform(-0.1, 0.1, (e, 2)), np.tile([40.0, 0.0], (e, 1)),
                   np.zeros((e, 2)), x[:, None, :] + rng.uniform(-1.5, 1.5, (e, k, 2)),
                   rng.uniform(-0.1, 0.1, (e, k, 2)), np.full(k, 0.2), np.full(k, 2.0), 0.2)
-    planner.forces(world, full=False)
+    planner.resultant(world)
     t0 = time.perf_counter()
     for _ in range(repeats):
-        planner.forces(world, full=False)
+        planner.resultant(world)
     return e * repeats / (time.perf_counter() - t0)
 
 

@@ -223,14 +223,14 @@ def simulate(
     step = 0
     while True:
         t = step * dt
-        f = planner.forces(World(x, v, goal, v_goal, obs, obs_vel_m, obs_r_m, rho0_m, robot_r_m),
-                           full=False)
+        total, att, rho = planner.resultant(
+            World(x, v, goal, v_goal, obs, obs_vel_m, obs_r_m, rho0_m, robot_r_m))
         if step == cap:
             cap = min(2 * cap, max_steps + 1)
             rec_x, rec_v, rec_goal, rec_obs, rec_obs_vel, rec_total = (
                 _grown(a, cap) for a in (rec_x, rec_v, rec_goal, rec_obs, rec_obs_vel, rec_total))
         rec_x[step], rec_v[step], rec_goal[step] = x, v, goal
-        rec_obs[step], rec_obs_vel[step], rec_total[step] = obs, obs_vel_m, f.total
+        rec_obs[step], rec_obs_vel[step], rec_total[step] = obs, obs_vel_m, total
         if progress is not None:
             progress(step, max_steps)
 
@@ -243,9 +243,9 @@ def simulate(
         if dist <= tol_m:
             outcome, reason = "reached", f"within {tol:g} of the goal at t = {t:g} s"
             break
-        rho_min = float(f.rho.min()) if k else math.inf
+        rho_min = float(rho.min()) if k else math.inf
         if rho_min <= 0.0:
-            i = int(f.rho.argmin())
+            i = int(rho.argmin())
             outcome, reason = "collision", f"touched obstacles[{i}] at t = {t:g} s"
             break
         if step >= max_steps:
@@ -257,18 +257,17 @@ def simulate(
             reason = (f"no progress toward the goal for {window * dt:g} s "
                       f"(closest {best / m:.3g} units, at t = {best_step * dt:g} s)")
             break
-        fx, fy = f.total[0], f.total[1]
-        f_mag = math.hypot(fx, fy)
+        f_mag = math.hypot(total[0], total[1])
         if not math.isfinite(f_mag):
             raise SimulationError(
                 f"the force became {f_mag} at t = {t:g} s (step {step}): the scenario's gains "
                 "or lengths overflow double precision; use smaller values")
-        if f_mag <= STALL_FORCE * math.hypot(f.att[0], f.att[1]):
+        if f_mag <= STALL_FORCE * math.hypot(att[0], att[1]):
             outcome, reason = "stuck", f"forces cancel (|F| = {f_mag:.3g}) at t = {t:g} s"
             break
 
         # Kinematics: move along the resultant at the cruise speed (docs/model.md).
-        v_new = f.total * (speed_m / f_mag) if f_mag > 0.0 else np.zeros(2)
+        v_new = total * (speed_m / f_mag) if f_mag > 0.0 else np.zeros(2)
         if accel_m is not None:
             dv_ = v_new - v
             dv_norm = math.hypot(dv_[0], dv_[1])
@@ -305,7 +304,7 @@ def simulate(
     # state: recompute it for all steps in one vectorized call instead of inside the loop.
     world = World(rec_x[:n], rec_v[:n], rec_goal[:n], np.broadcast_to(v_goal, (n, 2)),
                   rec_obs[:n], rec_obs_vel[:n], obs_r_m, rho0_m, robot_r_m)
-    full = planner.forces(world, full=True)
+    full = planner.forces(world)
     record = Record(
         t=np.arange(n) * dt, robot=rec_x[:n] / m, robot_vel=rec_v[:n] / m,
         goal=rec_goal[:n] / m, goal_vel=np.repeat(v_goal[None] / m, n, axis=0),

@@ -16,6 +16,11 @@ Contact: ``rho`` (surface-to-surface distance) may be <= 0 when the discs overla
 laws then evaluate at ``max(rho, rho_min)`` with ``rho_min = RHO_MIN_FRACTION * rho0`` by
 default, so forces stay finite but very large, pointing away from the obstacle; the engine
 reports the collision through :func:`in_contact`.
+
+Validation: the repulsive force laws check their ranges (``rho0 > 0``, ``n >= 0``,
+``rho_min > 0``) and raise ``ValueError``. ``validate=False`` skips the checks for callers
+whose inputs are validated already (the planners: the scenario schema enforces the ranges);
+each check costs about a microsecond, a tenth of a whole simulation step.
 """
 
 from typing import Literal
@@ -62,14 +67,17 @@ def _floor(rho0: FloatArray, rho_min: ArrayLike | None) -> FloatArray:
 
 
 def _repulsive_terms(
-    rho: ArrayLike, rho0: ArrayLike, rho_min: ArrayLike | None
+    rho: ArrayLike, rho0: ArrayLike, rho_min: ArrayLike | None, validate: bool = True
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Shared pieces of eqs (2), (5): clamped ``rho``, the factor ``g = 1/rho - 1/rho0``
     (zero outside the influence distance, never negative) and the contact floor."""
     rho0_a = _f(rho0)
-    if (rho0_a <= 0.0).any():
-        raise ValueError("rho0 must be > 0")
-    floor = _floor(rho0_a, rho_min)
+    if not validate:
+        floor = RHO_MIN_FRACTION * rho0_a if rho_min is None else _f(rho_min)
+    else:
+        if (rho0_a <= 0.0).any():
+            raise ValueError("rho0 must be > 0")
+        floor = _floor(rho0_a, rho_min)
     rho_c = np.maximum(rho, floor)
     # Zero outside ρ0 without a mask: there ρ_c >= ρ >= ρ0, so the difference is <= 0; the
     # max also keeps repulsion from ever attracting if a caller picks rho_min >= rho0.
@@ -77,9 +85,9 @@ def _repulsive_terms(
     return rho_c, g, floor
 
 
-def _check_n(n: ArrayLike) -> FloatArray:
+def _check_n(n: ArrayLike, validate: bool = True) -> FloatArray:
     n_a = _f(n)
-    if (n_a < 0.0).any():
+    if validate and (n_a < 0.0).any():
         raise ValueError("n must be >= 0 (the paper requires n > 0; n = 0 is classic APF)")
     return n_a
 
@@ -192,6 +200,7 @@ def classic_repulsive_force(
     eta: ArrayLike,
     *,
     rho_min: ArrayLike | None = None,
+    validate: bool = True,
 ) -> FloatArray:
     """Eq (4), corrected: ``F = -∇U = η (1/ρ - 1/ρ0) (1/ρ²) n_hat`` for ``ρ < ρ0``, else 0.
 
@@ -199,7 +208,7 @@ def classic_repulsive_force(
     ``n_hat = ∂ρ/∂X``, away from the obstacle (it increases ρ). ``ρ`` is clamped to ``rho_min``
     (default ``1e-3 ρ0``) on contact. Returns per-obstacle forces (..., k, 2).
     """
-    rho_c, g, _ = _repulsive_terms(rho, rho0, rho_min)
+    rho_c, g, _ = _repulsive_terms(rho, rho0, rho_min, validate)
     mag = _f(eta) * g / (rho_c * rho_c)
     return mag[..., None] * _f(n_hat)
 
@@ -241,6 +250,7 @@ def improved_repulsive_force(
     *,
     rho_min: ArrayLike | None = None,
     rho_g_min: ArrayLike | None = None,
+    validate: bool = True,
 ) -> tuple[FloatArray, FloatArray]:
     """Eqs (6)-(8), corrected: the two components of ``-∇U`` for the potential of eq (5).
 
@@ -260,8 +270,8 @@ def improved_repulsive_force(
     finite right next to the goal. ``n = 0`` reduces to :func:`classic_repulsive_force` with
     ``F_rep2 = 0``. Returns ``(f_rep1, f_rep2)``, each (..., k, 2).
     """
-    n_a = _check_n(n)
-    rho_c, g, floor = _repulsive_terms(rho, rho0, rho_min)
+    n_a = _check_n(n, validate)
+    rho_c, g, floor = _repulsive_terms(rho, rho0, rho_min, validate)
     eta_a = _f(eta)
     rho_g, u_g = goal_geometry(x, goal)
     rg = rho_g[..., None]
@@ -364,6 +374,7 @@ def saturated_repulsive_force(
     n: ArrayLike,
     *,
     rho_min: ArrayLike | None = None,
+    validate: bool = True,
 ) -> tuple[FloatArray, FloatArray]:
     """``-∇`` of :func:`saturated_repulsive_potential`, split as eqs (7), (8):
 
@@ -374,9 +385,9 @@ def saturated_repulsive_force(
     For n < 1 the base of ``s^(n−1)`` is floored at ``1e-3`` (as in
     :func:`improved_repulsive_force`). Returns ``(f_rep1, f_rep2)``, each (..., k, 2).
     """
-    n_a = _check_n(n)
+    n_a = _check_n(n, validate)
     rho0_a = _f(rho0)
-    rho_c, g, _ = _repulsive_terms(rho, rho0_a, rho_min)
+    rho_c, g, _ = _repulsive_terms(rho, rho0_a, rho_min, validate)
     eta_a = _f(eta)
     rho_g, u_g = goal_geometry(x, goal)
     s, inside = _goal_scale(rho_g, rho0_a)

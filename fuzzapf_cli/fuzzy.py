@@ -21,7 +21,7 @@ Inputs:
 * a variable without ``period`` is clipped to its universe first (a reading beyond the
   universe counts as the universe's end value, e.g. d > 2 is "as far as FD");
 * a variable with ``period`` (θ) is never clipped: gauss sets use the wrapped distance
-  ((x − mean) reduced to [−P/2, P/2)), tri/trap sets see x wrapped into the period centred on
+  ((x − mean) reduced to [−P/2, P/2]), tri/trap sets see x wrapped into the period centred on
   the set's peak (b for tri, (b + c)/2 for trap), so each set repeats every P. θ and θ + 2π
   therefore give the same output and NH at −π and +π is one set.
 * NaN in gives NaN out.
@@ -54,7 +54,7 @@ _CHUNK = 4096
 #: Dense path: at most this many aggregate samples (chunk × u × N) at once, 2 MB of float64.
 _DENSE_SAMPLES = 1 << 18
 #: Below this many points the dense aggregation is faster than the layer-cake's fixed cost.
-_CAKE_MIN = 5
+_CAKE_MIN = 3
 
 #: Keys of the paper's controllers, in the order of section 3.2.
 CONTROLLER_KEYS: tuple[str, str] = ("eta", "k_v_rep")
@@ -73,6 +73,7 @@ class _Memberships:
         "_g_mean",
         "_half",
         "_hi",
+        "_inv_period",
         "_lo",
         "_n",
         "_period",
@@ -90,6 +91,7 @@ class _Memberships:
         self._lo, self._hi = (float(v) for v in var.universe)
         self._period = None if var.period is None else float(var.period)
         self._half = 0.0 if self._period is None else self._period / 2.0
+        self._inv_period = 0.0 if self._period is None else 1.0 / self._period
         self._n = len(var.sets)
         g = [(i, s) for i, s in enumerate(var.sets) if isinstance(s, GaussSet)]
         t = [(i, s) for i, s in enumerate(var.sets) if not isinstance(s, GaussSet)]
@@ -131,7 +133,8 @@ class _Memberships:
     def _gauss(self, xc: FloatArray) -> FloatArray:
         dist = xc - self._g_mean
         if self._period is not None:
-            dist = (dist + self._half) % self._period - self._half
+            # rint, not %: several times faster; ±P/2 stays ±P/2, the same |distance|
+            dist = dist - self._period * np.rint(dist * self._inv_period)
         return np.exp(dist * dist * self._g_k)
 
     def _trap(self, xc: FloatArray) -> FloatArray:
@@ -152,9 +155,12 @@ class _LayerCake:
     (area, moment) is then Σ_j [H_j(w_(j)) − H_j(w_(j+1))] with H_S(c) = Σ_i W_i min(G_S(i), c),
     which is read off the sorted envelope values and their prefix sums. The result equals the
     dense sum up to rounding; the tables hold 2^u − 1 envelopes of N samples.
+
+    Ties among the strengths may be ordered either way: a term with w_(j) = w_(j+1) is exactly
+    0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
     """
 
-    __slots__ = ("_keys", "_n", "_p", "_ptot", "_q")
+    __slots__ = ("_bits", "_hi_lo", "_keys", "_masks_of", "_sign", "_tab")
 
     #: Table budget (envelopes × samples); beyond it the dense aggregation is used.
     MAX_ENTRIES = 1 << 19
@@ -166,18 +172,25 @@ class _LayerCake:
         env = np.max(np.where(member[:, :, None], mu[None], 0.0), axis=1)  # (M, N), μ >= 0
         order = np.argsort(env, axis=1, kind="stable")
         g = np.take_along_axis(env, order, axis=1)
-        w = weights.T[:, order]  # (2, M, N): area and moment weights in envelope order
-        self._n = n
-        # row 0 is a dummy so a mask value indexes its row directly
-        self._p = np.zeros((2, len(masks) + 1, n + 1))
-        self._q = np.zeros_like(self._p)
-        self._p[:, 1:, 1:] = np.cumsum(w, axis=-1)
-        self._q[:, 1:, 1:] = np.cumsum(w * g, axis=-1)
-        self._ptot = self._p[:, :, n].copy()
-        self._p = self._p.reshape(2, -1)
-        self._q = self._q.reshape(2, -1)
+        w = weights[order]  # (M, N, 2): area and moment weights in envelope order
+        # H_S(c) = Q_S(r) + c·R_S(r), r = number of envelope values below c: Q is the prefix
+        # sum of W·g, R the suffix sum of W. One row per (envelope, r), so a lookup is a
+        # single gather; row r_global + mask, with r_global the position in the key array.
+        q = np.zeros((len(masks), n + 1, 2))
+        q[:, 1:] = np.cumsum(w * g[:, :, None], axis=1)
+        p = np.zeros_like(q)
+        p[:, 1:] = np.cumsum(w, axis=1)
+        r_suffix = p[:, n:] - p
+        tab = np.concatenate([q, r_suffix], axis=2).reshape(-1, 4)
+        self._tab = np.concatenate([np.zeros((1, 4)), tab])  # a dummy row: mask m >= 1
         # one sorted key array for all envelopes: 2·mask + g keeps segments apart (0 <= g <= 1)
         self._keys = (2.0 * masks[:, None] + g).ravel()
+        self._bits = np.left_shift(1, np.arange(u))
+        # queries: the upper ends w_(j) with S_j (j = 1..u), then the lower ends w_(j+1) with
+        # S_j (j = 1..u−1; H(0) = 0 for j = u is dropped), with signs + and −
+        self._hi_lo = np.concatenate([np.arange(u), np.arange(1, u)])
+        self._masks_of = np.concatenate([np.arange(u), np.arange(u - 1)])
+        self._sign = np.concatenate([np.ones(u), -np.ones(u - 1)])
 
     @classmethod
     def build(cls, mu: FloatArray, weights: FloatArray) -> _LayerCake | None:
@@ -188,17 +201,12 @@ class _LayerCake:
 
     def area_moment(self, w: FloatArray) -> FloatArray:
         """(2, k) area and moment for (k, u) set strengths w in [0, 1]."""
-        order = np.argsort(-w, axis=1)
-        c = np.take_along_axis(w, order, axis=1)  # descending
-        m = np.bitwise_or.accumulate(np.left_shift(1, order), axis=1)
-        # upper ends w_(j) with S_j, then lower ends w_(j+1) with S_j (H(0) = 0 is dropped)
-        u = w.shape[1]
-        c = np.concatenate([c, c[:, 1:]], axis=1)
-        m = np.concatenate([m, m[:, :-1]], axis=1)
-        r = np.searchsorted(self._keys, 2.0 * m + c) - (m - 1) * self._n
-        flat = m * (self._n + 1) + r
-        h = self._q[:, flat] + c * (self._ptot[:, m] - self._p[:, flat])  # (2, k, 2u - 1)
-        return h[:, :, :u].sum(axis=2) - h[:, :, u:].sum(axis=2)
+        order = np.argsort(w, axis=1)[:, ::-1]
+        c = np.sort(w, axis=1)[:, ::-1][:, self._hi_lo]  # descending strengths as queried
+        m = np.bitwise_or.accumulate(self._bits[order], axis=1)[:, self._masks_of]
+        t = self._tab[np.searchsorted(self._keys, 2.0 * m + c) + m]  # (k, 2u − 1, 4)
+        h = t[..., :2] + c[..., None] * t[..., 2:]
+        return (self._sign @ h).T
 
 
 class Controller:

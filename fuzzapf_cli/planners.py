@@ -129,9 +129,6 @@ class BasePlanner:
             f = f + fields.attractive_velocity_force(w.v, w.v_goal, self.cfg.k_v)
         return f
 
-    #: whether the gains depend on the fuzzy inputs (so the hot path must compute them)
-    needs_inputs = False
-
     def gains(
         self, d: FloatArray, theta: FloatArray, dv: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
@@ -143,35 +140,38 @@ class BasePlanner:
     ) -> FloatArray:
         raise NotImplementedError
 
-    def forces(self, w: World, *, full: bool = True) -> Forces:
-        """Forces at `w`, with every per-obstacle quantity.
+    def forces(self, w: World) -> Forces:
+        """Forces at `w`, with every per-obstacle quantity (what the record holds)."""
+        rho, n_hat = fields.obstacle_geometry(w.x, w.obs_pos, w.obs_radius, w.robot_radius)
+        h = reference_direction(w, self.cfg.theta_reference)
+        d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
+        eta, k_v_rep = self.gains(d, theta, dv)
+        att = self.attraction(w)
+        rep = self.repulsion(w, rho, n_hat, eta, k_v_rep)
+        return Forces(att, rep, att + rep.sum(axis=-2), eta, k_v_rep, d, theta, dv, rho)
 
-        `full=False` is the engine's hot path: only what moves the robot is computed. Outside
-        its influence ρ0 an obstacle adds exactly 0 to every repulsive term whatever its gains
-        (`active`), so the fuzzy inputs and controllers are evaluated only when some obstacle
-        is active, and nothing repulsive is computed when none is. d, theta, dv (and the gains
-        of inactive obstacles) are then zeros; the engine recomputes them for the record.
+    def resultant(self, w: World) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The engine's hot path: (F_total, F_att, ρ) at `w`, nothing else.
+
+        Outside its influence ρ0 an obstacle adds exactly 0 to every repulsive term whatever
+        its gains (`active`), so nothing repulsive is computed while no obstacle is active, and
+        the gains (the fuzzy controllers) only for the active ones. Equals `forces` to
+        rounding (docs/model.md, "Hot path and record").
         """
         rho, n_hat = fields.obstacle_geometry(w.x, w.obs_pos, w.obs_radius, w.robot_radius)
-        if full:
-            h = reference_direction(w, self.cfg.theta_reference)
-            d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
-            eta, k_v_rep = self.gains(d, theta, dv)
-            return self._compose(w, rho, n_hat, eta, k_v_rep, d, theta, dv)
-        zeros = np.zeros_like(rho)
+        att = self.attraction(w)
         active = self.active(w, rho)
         if not active.any():
-            att = self.attraction(w)
-            return Forces(att, np.zeros_like(n_hat), att, zeros, zeros, zeros, zeros, zeros,
-                          rho)
-        if self.needs_inputs:
-            h = reference_direction(w, self.cfg.theta_reference)
-            d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
-            eta, k_v_rep = self.active_gains(d, theta, dv, active)
-        else:
-            d = theta = dv = zeros
-            eta, k_v_rep = self.gains(zeros, zeros, zeros)
-        return self._compose(w, rho, n_hat, eta, k_v_rep, d, theta, dv)
+            return att, att, rho
+        eta, k_v_rep = self.active_gains(w, rho, active)
+        rep = self.repulsion(w, rho, n_hat, eta, k_v_rep)
+        return att + rep.sum(axis=-2), att, rho
+
+    def active_gains(
+        self, w: World, rho: FloatArray, active: FloatArray
+    ) -> tuple[FloatArray | float, FloatArray | float]:
+        """Gains for the hot path: the fixed gains, as scalars the force laws broadcast."""
+        return self.cfg.eta, self.cfg.k_v_rep
 
     def active(self, w: World, rho: FloatArray) -> FloatArray:
         """Obstacles whose repulsion can be non-zero: inside ρ0 — or all of them when the
@@ -180,14 +180,6 @@ class BasePlanner:
         if self.uses_velocity and self.cfg.velocity_repulsion == "literal":
             return np.ones_like(rho, dtype=bool)
         return rho < w.rho0
-
-    def _compose(self, w: World, rho: FloatArray, n_hat: FloatArray, eta: FloatArray,
-                 k_v_rep: FloatArray, d: FloatArray, theta: FloatArray,
-                 dv: FloatArray) -> Forces:
-        att = self.attraction(w)
-        rep = self.repulsion(w, rho, n_hat, eta, k_v_rep)
-        total = att + rep.sum(axis=-2)
-        return Forces(att, rep, total, eta, k_v_rep, d, theta, dv, rho)
 
 
 _REGISTRY: dict[str, type[BasePlanner]] = {}
@@ -211,8 +203,11 @@ class TraditionalPlanner(BasePlanner):
     def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
         return np.full_like(d, self.cfg.eta), np.zeros_like(d)
 
+    def active_gains(self, w, rho, active):  # type: ignore[no-untyped-def]
+        return self.cfg.eta, 0.0
+
     def repulsion(self, w, rho, n_hat, eta, k_v_rep):  # type: ignore[no-untyped-def]
-        return fields.classic_repulsive_force(rho, n_hat, w.rho0, eta)
+        return fields.classic_repulsive_force(rho, n_hat, w.rho0, eta, validate=False)
 
 
 @register("improved")
@@ -224,7 +219,7 @@ class ImprovedPlanner(BasePlanner):
     def repulsion(self, w, rho, n_hat, eta, k_v_rep):  # type: ignore[no-untyped-def]
         law = (fields.saturated_repulsive_force if self.cfg.goal_factor == "saturated"
                else fields.improved_repulsive_force)
-        rep1, rep2 = law(rho, n_hat, w.rho0, eta, w.x, w.goal, self.cfg.n)
+        rep1, rep2 = law(rho, n_hat, w.rho0, eta, w.x, w.goal, self.cfg.n, validate=False)
         repv = fields.repulsive_velocity_force(w.v, w.obs_vel, n_hat, rho, w.rho0, k_v_rep,
                                                mode=self.cfg.velocity_repulsion)
         return rep1 + rep2 + repv
@@ -235,8 +230,6 @@ class FuzzyPlanner(ImprovedPlanner):
     """The improved planner with η from controller 1 (d, θ) and K'_v from controller 2 (ΔV, θ),
     evaluated per obstacle at every step (section 3.2)."""
 
-    needs_inputs = True
-
     def __init__(self, cfg: PlannerConfig) -> None:
         super().__init__(cfg)
         ctl: dict[str, Controller] = shared_controllers(cfg.fuzzy)
@@ -245,10 +238,12 @@ class FuzzyPlanner(ImprovedPlanner):
     def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
         return self.eta_ctl.evaluate(d, theta), self.k_v_ctl.evaluate(dv, theta)
 
-    def active_gains(self, d, theta, dv, active):  # type: ignore[no-untyped-def]
+    def active_gains(self, w, rho, active):  # type: ignore[no-untyped-def]
         """Gains only where `active` (inside ρ0); 0 elsewhere, where every repulsive term is
         0 whatever the gain. Where active they equal `gains` to rounding: the controller picks
         its centroid algorithm by batch size, and the two agree to about 1e-12."""
+        h = reference_direction(w, self.cfg.theta_reference)
+        d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
         eta, k_v = np.zeros_like(d), np.zeros_like(d)
         eta[active] = self.eta_ctl.evaluate(d[active], theta[active])
         k_v[active] = self.k_v_ctl.evaluate(dv[active], theta[active])

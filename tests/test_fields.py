@@ -513,3 +513,21 @@ def test_attraction_points_to_goal(x0: float, x1: float, g0: float, g1: float, x
     np.testing.assert_allclose(f, xi * d, rtol=1e-12, atol=1e-12)
     if np.linalg.norm(d) > 1e-6:
         assert float(f @ d) > 0.0
+
+
+def test_validate_false_skips_only_the_checks() -> None:
+    """validate=False (the planners' hot path) gives the same forces and no range checks."""
+    rng = np.random.default_rng(5)
+    rho = rng.uniform(-0.1, 3.0, (4, 6))
+    n_hat = rng.normal(size=(4, 6, 2))
+    x, goal = rng.normal(size=(4, 2)), rng.normal(size=(4, 2))
+    rho0 = rng.uniform(0.5, 2.0, 6)
+    for law, args in ((fl.classic_repulsive_force, ()),
+                      (fl.improved_repulsive_force, (x, goal, 2.0)),
+                      (fl.saturated_repulsive_force, (x, goal, 0.5))):
+        a = law(rho, n_hat, rho0, 3.0, *args)
+        b = law(rho, n_hat, rho0, 3.0, *args, validate=False)
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    with pytest.raises(ValueError):
+        fl.classic_repulsive_force(rho, n_hat, 0.0, 3.0)
+    fl.classic_repulsive_force(rho, n_hat, 1.0, 3.0, rho_min=0.5, validate=False)

@@ -428,3 +428,24 @@ def test_matches_scikit_fuzzy(ctls: dict[str, Controller], which: str) -> None:
     # ours differs only by the trapezoidal rule's corner cutting (≈ 7e-5 here), so a much
     # tighter bound holds, and it catches a plain Σyμ/Σμ centroid (off by ≈ 0.045)
     assert err <= 1e-5 * (hi - lo)
+
+
+@pytest.mark.parametrize("key", ["eta", "k_v_rep"])
+def test_layer_cake_equals_dense_aggregation_with_ties(ctls: dict[str, Controller],
+                                                       key: str) -> None:
+    """The layer-cake area and moment equal the dense sums over the sampled aggregate, also
+    when strengths tie (either tie order is exact) or are 0 or 1."""
+    c = ctls[key]
+    u = len(c._used)
+    rng = np.random.default_rng(11)
+    s = rng.uniform(0, 1, (3000, u))
+    s[::3, 1] = s[::3, 0]  # two equal
+    s[::4] = s[::4, :1]  # all equal
+    s[::5, -1] = 0.0
+    s[::7, 0] = 1.0
+    s[::11] = 0.0  # nothing fires: area 0
+    cake = c._cake
+    assert cake is not None
+    np.testing.assert_allclose(cake.area_moment(s), c._area_moment_dense(s), rtol=0,
+                               atol=1e-11)
+    assert (cake.area_moment(s[::11]) == 0.0).all()
