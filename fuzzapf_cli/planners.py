@@ -20,6 +20,8 @@ from .scenario import Planner as PlannerConfig
 
 FloatArray = NDArray[np.float64]
 
+_TINY = float(np.finfo(np.float64).tiny)
+
 
 @dataclass(frozen=True, slots=True)
 class World:
@@ -109,8 +111,9 @@ def fuzzy_inputs(
     norm = np.hypot(world.v[..., 0:1], world.v[..., 1:2]) + np.hypot(
         world.obs_vel[..., 0], world.obs_vel[..., 1]
     )
-    # clip: rounding can put |ΔV| a hair above 1 when the velocities are parallel
-    dv = np.clip(np.where(norm > 0.0, along / np.where(norm > 0.0, norm, 1.0), 0.0), -1.0, 1.0)
+    # norm = 0 only when both velocities are 0, and then along = 0: the floor gives ΔV = 0.
+    # Clipped because rounding can put |ΔV| a hair above 1 when the velocities are parallel.
+    dv = np.minimum(np.maximum(along / np.maximum(norm, _TINY), -1.0), 1.0)
     return rho, theta, dv
 
 
