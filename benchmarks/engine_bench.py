@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import time
+import timeit
 
 import numpy as np
 
@@ -108,6 +109,43 @@ def batched(planner_name: str, episodes: int, k: int, repeats: int = 20) -> floa
     return e * repeats / (time.perf_counter() - t0)
 
 
+def parts(floor_step_us: float, k: int = 10) -> list[tuple[str, float]]:
+    """Cost of each part of a step (µs), k obstacles all inside their influence."""
+    from fuzzapf_cli import fields
+    from fuzzapf_cli.planners import World, fuzzy_inputs, make_planner, reference_direction
+
+    rng = np.random.default_rng(1)
+    cfg = scenario(k, 10, near=True).planner
+    tr, im, fz = (make_planner(cfg, n) for n in ("traditional", "improved", "fuzzy"))
+    x = np.array([0.3, 0.2])
+    w = World(x, np.array([0.1, 0.0]), np.array([40.0, 0.0]), np.zeros(2),
+              x + rng.uniform(-1.5, 1.5, (k, 2)), rng.uniform(-0.1, 0.1, (k, 2)),
+              np.full(k, 0.2), np.full(k, 2.0), 0.2)
+    rho, n_hat = fields.obstacle_geometry(w.x, w.obs_pos, w.obs_radius, w.robot_radius)
+    h = reference_direction(w, cfg.theta_reference)
+    d, theta, dv = fuzzy_inputs(w, rho * cfg.length_unit, h)
+
+    def cost(f: object, n: int = 5000) -> float:
+        return min(timeit.repeat(f, number=n, repeat=3)) / n * 1e6  # type: ignore[arg-type]
+
+    return [
+        ("geometry + active test", cost(lambda: (
+            fields.obstacle_geometry(w.x, w.obs_pos, w.obs_radius, w.robot_radius),
+            (rho < w.rho0).any()))),
+        ("attraction with velocity term (eqs 3, 9)", cost(lambda: im.attraction(w))),
+        ("classic repulsion (eq 4)", cost(lambda: tr.repulsion(w, rho, n_hat, 5.0, 0.0))),
+        ("goal-factor + velocity repulsion (eqs 7, 8, 10)",
+         cost(lambda: im.repulsion(w, rho, n_hat, 5.0, 20.0))),
+        ("fuzzy inputs d, theta, dV", cost(lambda: fuzzy_inputs(
+            w, rho * cfg.length_unit, reference_direction(w, cfg.theta_reference)))),
+        (f"controller eta on {k} points", cost(lambda: fz.eta_ctl.evaluate(d, theta))),
+        (f"controller K'_v on {k} points", cost(lambda: fz.k_v_ctl.evaluate(dv, theta))),
+        ("planner step: traditional", cost(lambda: tr.resultant(w))),
+        ("planner step: improved", cost(lambda: im.resultant(w))),
+        ("planner step: fuzzy", cost(lambda: fz.resultant(w))),
+    ]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
@@ -140,6 +178,11 @@ def main() -> None:
     t10, f10 = typical("traditional") / floor10, typical("fuzzy") / floor10
     print(f"goals at 10 obstacles (typical): traditional {t10:.2f}x (>= 0.5), fuzzy {f10:.2f}x "
           "(>= 0.25)")
+    floor_us = 1e6 / floor10
+    print(f"parts of a step, 10 obstacles all inside their influence "
+          f"(us, and in floor steps of {floor_us:.1f} us):")
+    for name, us in parts(floor_us):
+        print(f"  {name:<48} {us:7.1f} us {us / floor_us:6.2f}")
     for near in (False, True):
         t10 = engine("traditional", 10, steps, near=near) / floor10
         f10 = engine("fuzzy", 10, steps, near=near) / floor10
