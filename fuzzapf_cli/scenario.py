@@ -506,11 +506,21 @@ def _compose(text: str, path: str) -> _Marked:
                 out: dict[Any, Any] = {}
                 own_keys: set[Any] = set()
                 for knode, vnode in node.value:
+                    if not isinstance(knode, yaml.ScalarNode):
+                        kind = "list" if isinstance(knode, yaml.SequenceNode) else "mapping"
+                        dups.append(_problem_at(path, loc, knode,
+                                                f"a {kind} cannot be a key; keys are field names"))
+                        continue
                     key = loader.construct_object(knode, deep=True)
-                    if not isinstance(key, str | int | float | bool):
-                        raise yaml.constructor.ConstructorError(
-                            None, None, "mapping keys must be plain scalars", knode.start_mark
-                        )
+                    if not isinstance(key, str):
+                        # every scenario key is a field name: 1, 1.5, true or null as a key
+                        # is a typo, and pydantic's "Keys should be strings" says less
+                        kind = ("null (no value)" if key is None
+                                else "a boolean" if isinstance(key, bool) else "a number")
+                        dups.append(_problem_at(
+                            path, loc, knode, f"the key {knode.value} reads as {kind}, not a field "
+                            f"name; write \"{knode.value}\" if the text is meant"))
+                        continue
                     if id(knode) in own and key in own_keys:
                         m = knode.start_mark
                         dups.append(
@@ -549,6 +559,11 @@ def _compose(text: str, path: str) -> _Marked:
     if dups:
         raise ScenarioError(dups)
     return _Marked(data, values, keys)
+
+
+def _problem_at(path: str, loc: Loc, node: yaml.Node, message: str) -> Problem:
+    m = node.start_mark
+    return Problem(path, m.line + 1, m.column + 1, _fmt_loc(loc), message)
 
 
 def _fmt_loc(loc: Loc) -> str:
