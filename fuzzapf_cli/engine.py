@@ -202,7 +202,9 @@ def simulate(
     cap = min(max_steps + 1, 1024)
     rec_x, rec_v = np.empty((cap, 2)), np.empty((cap, 2))
     rec_goal, rec_obs = np.empty((cap, 2)), np.empty((cap, k, 2))
-    rec_obs_vel, rec_total = np.empty((cap, k, 2)), np.empty((cap, 2))
+    rec_total = np.empty((cap, 2))
+    # obstacle velocities change only at schedule events: (first step, velocities) per change
+    vel_changes: list[tuple[int, FloatArray]] = []
 
     tol_m, speed_m = tol * m, speed * m
     max_speed_m = None if scn.robot.max_speed is None else scn.robot.max_speed * m
@@ -227,10 +229,13 @@ def simulate(
             World(x, v, goal, v_goal, obs, obs_vel_m, obs_r_m, rho0_m, robot_r_m))
         if step == cap:
             cap = min(2 * cap, max_steps + 1)
-            rec_x, rec_v, rec_goal, rec_obs, rec_obs_vel, rec_total = (
-                _grown(a, cap) for a in (rec_x, rec_v, rec_goal, rec_obs, rec_obs_vel, rec_total))
-        rec_x[step], rec_v[step], rec_goal[step] = x, v, goal
-        rec_obs[step], rec_obs_vel[step], rec_total[step] = obs, obs_vel_m, total
+            rec_x, rec_v, rec_goal, rec_obs, rec_total = (
+                _grown(a, cap) for a in (rec_x, rec_v, rec_goal, rec_obs, rec_total))
+        rec_x[step], rec_v[step], rec_obs[step], rec_total[step] = x, v, obs, total
+        if goal_moves:
+            rec_goal[step] = goal
+        if not vel_changes or vel_changes[-1][1] is not obs_vel_m:
+            vel_changes.append((step, obs_vel_m))
         if progress is not None:
             progress(step, max_steps)
 
@@ -300,15 +305,20 @@ def simulate(
             obs_speed_max = float(np.hypot(obs_vel_m[:, 0], obs_vel_m[:, 1]).max())
 
     n = step + 1
+    if not goal_moves:
+        rec_goal[:n] = goal
+    rec_obs_vel = np.empty((n, k, 2))
+    for (first, vel), (end, _) in zip(vel_changes, [*vel_changes[1:], (n, None)], strict=True):
+        rec_obs_vel[first:end] = vel
     # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded
     # state: recompute it for all steps in one vectorized call instead of inside the loop.
     world = World(rec_x[:n], rec_v[:n], rec_goal[:n], np.broadcast_to(v_goal, (n, 2)),
-                  rec_obs[:n], rec_obs_vel[:n], obs_r_m, rho0_m, robot_r_m)
+                  rec_obs[:n], rec_obs_vel, obs_r_m, rho0_m, robot_r_m)
     full = planner.forces(world)
     record = Record(
         t=np.arange(n) * dt, robot=rec_x[:n] / m, robot_vel=rec_v[:n] / m,
         goal=rec_goal[:n] / m, goal_vel=np.repeat(v_goal[None] / m, n, axis=0),
-        obstacles=rec_obs[:n] / m, obstacle_vel=rec_obs_vel[:n] / m,
+        obstacles=rec_obs[:n] / m, obstacle_vel=rec_obs_vel / m,
         f_att=full.att, f_rep=full.rep, f_total=rec_total[:n].copy(),
         eta=full.eta, k_v_rep=full.k_v_rep, d=full.d, theta=full.theta,
         dv=full.dv, clearance=full.rho / m,

@@ -158,7 +158,7 @@ def attractive_force(x: ArrayLike, goal: ArrayLike, xi: ArrayLike) -> FloatArray
     Magnitude ``ξ ρ_g``, pointing from the robot to the goal; zero on the goal. The printed
     ``-ξ ρ_g ρ0`` drops the direction and carries the stray ρ0. Returns (..., 2).
     """
-    return -_per_robot(xi) * (_f(x) - _f(goal))
+    return _per_robot(xi) * (_f(goal) - _f(x))  # = −ξ(X − X_g) bit for bit, one call fewer
 
 
 def attractive_velocity_force(v: ArrayLike, v_goal: ArrayLike, k_v: ArrayLike) -> FloatArray:

@@ -23,9 +23,12 @@ FloatArray = NDArray[np.float64]
 _TINY = float(np.finfo(np.float64).tiny)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class World:
     """Robot, goal and obstacles at one instant, in force-law length units (and per second).
+
+    Read-only by convention: not frozen, because the engine builds one per step and a frozen
+    dataclass costs 0.8 µs more to build (a tenth of the traditional planner's step).
 
     Shapes: x, v, goal, v_goal (..., 2); obs_pos, obs_vel (..., k, 2); obs_radius, rho0
     (k,) or (..., k); robot_radius a scalar.
