@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.text import Text
 
 from . import __version__
 from .engine import SimulationError
@@ -195,7 +196,7 @@ def schema(
                 Path(output).write_text(text, encoding="utf-8")
             except OSError as exc:
                 raise UserError(f"cannot write {output}: {exc.strerror or exc}") from None
-        err.print(f"wrote {output}")
+        err.print(f"wrote {output}", markup=False)
     else:
         sys.stdout.write(text)
 
@@ -222,7 +223,7 @@ def scenarios(as_json: JsonOpt = False) -> None:
 
     table = Table("name", "obstacles", "description", title="bundled scenarios")
     for r in rows:
-        table.add_row(f"[bold]{r['name']}[/bold]", str(r["obstacles"]), r["description"])
+        table.add_row(Text(r["name"], style="bold"), str(r["obstacles"]), Text(r["description"]))
     out.print(table)
 
 
@@ -589,7 +590,7 @@ def fuzzy_eval(
         _print_json({"controller": controller, "inputs": {n: given[n] for n in names},
                      "output": value})
     else:
-        out.print(f"{c.output_name} = {value:.6g}")
+        out.print(f"{c.output_name} = {value:.6g}", markup=False)
 
 
 @fuzzy_app.command("surface")

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from rich import box
 from rich.console import Console, Group, RenderableType
+from rich.markup import escape
 from rich.panel import Panel
 from rich.progress import (
     BarColumn,
@@ -63,9 +64,9 @@ def scenario_summary(scn: Scenario, planner: str | None = None) -> Panel:
     for i, ob in enumerate(scn.obstacles):
         moving = _vec(ob.velocity) + (f" +{len(ob.velocity_schedule)} changes"
                                       if ob.velocity_schedule else "")
-        obs.add_row(str(i), ob.name or "", _vec(ob.position), moving, f"{ob.radius:g}",
+        obs.add_row(str(i), escape(ob.name or ""), _vec(ob.position), moving, f"{ob.radius:g}",
                     f"{ob.influence:g}")
-    title = f"[bold]{scn.name}[/bold]"
+    title = f"[bold]{escape(scn.name)}[/bold]"
     body: list = [head]
     if scn.description:
         body.insert(0, Text(scn.description, style="italic"))
@@ -389,7 +390,7 @@ def compare_table(summaries: Iterable[Mapping[str, Any]]) -> Group:
     title = f"{' vs '.join(planners)} on {len(groups)} scenario(s)"
     parts: list[RenderableType] = [Text(title, style="bold"), table(None, True)]
     for scn_name, lines in groups:
-        t = table(scn_name, False)
+        t = table(escape(scn_name), False)
         for cells in lines:
             t.add_row(*cells)
         parts.append(t)
@@ -414,19 +415,20 @@ def log_report(info: Mapping[str, Any]) -> Group:
     head = Table.grid(padding=(0, 2))
     head.add_column(style="bold")
     head.add_column()
-    head.add_row("scenario", str(info.get("scenario") or "–"))
-    head.add_row("planner", str(info.get("planner") or "–"))
+    head.add_row("scenario", escape(str(info.get("scenario") or "–")))
+    head.add_row("planner", escape(str(info.get("planner") or "–")))
     metrics = info.get("metrics") or {}
     head.add_row("outcome", outcome_text(info.get("outcome"), metrics.get("reason")))
     head.add_row("sim clock", f"{_time_s(info.get('start_time'))} … "
                  f"{_time_s(info.get('end_time'))}")
-    head.add_row("written by", f"fuzzapf {info.get('tool_version') or '?'}")
+    head.add_row("written by", escape(f"fuzzapf {info.get('tool_version') or '?'}"))
     topics = Table("topic", "messages", "schema", title="topics", title_justify="left")
     topics.columns[1].justify = "right"
     for name, t in sorted((info.get("topics") or {}).items()):
-        topics.add_row(name, str(t.get("messages", "?")), str(t.get("schema") or "–"))
+        topics.add_row(Text(name), str(t.get("messages", "?")), Text(str(t.get("schema") or "–")))
     parts: list[RenderableType] = [
-        Panel(head, title=f"[bold]{info.get('path', 'log')}[/bold]", title_align="left")]
+        Panel(head, title=f"[bold]{escape(str(info.get('path', 'log')))}[/bold]",
+              title_align="left")]
     if metrics:
         parts.append(metrics_table(metrics))
     parts.append(topics)
@@ -479,7 +481,7 @@ class StepProgress:
         if self._bar is None:
             self._start(self.total)
         if self._bar is not None and self._task is not None:
-            self._bar.update(self._task, description=text)
+            self._bar.update(self._task, description=escape(text))
 
     def advance(self, n: int = 1) -> None:
         if self._bar is not None and self._task is not None:
@@ -515,28 +517,30 @@ def _variable_table(var: Mapping[str, Any], mu: np.ndarray, width: int, role: st
     """One row per set: name, parameters and its membership drawn over the universe."""
     lo, hi = var["universe"]
     period = " (periodic)" if var.get("period") else ""
-    table = Table(title=f"{role} [bold]{var['name']}[/bold] ∈ [{lo:.4g}, {hi:.4g}]{period}",
-                  box=box.SIMPLE, title_justify="left", pad_edge=False)
+    title = Text.assemble(f"{role} ", (var["name"], "bold"), f" ∈ [{lo:.4g}, {hi:.4g}]{period}")
+    table = Table(title=title, box=box.SIMPLE, title_justify="left", pad_edge=False)
     table.add_column("set", style="bold")
     table.add_column("membership function")
     table.add_column(f"μ over the universe, {lo:.3g} … {hi:.3g}", no_wrap=True)
     for j, s in enumerate(var["sets"]):
-        table.add_row(s["name"], _set_params(s), sparkline(mu[:, j], width, lo=0.0, hi=1.0))
+        table.add_row(Text(s["name"]), _set_params(s),
+                      sparkline(mu[:, j], width, lo=0.0, hi=1.0))
     return table
 
 
 def _rule_table(d: Mapping[str, Any]) -> Table:
     in1, in2 = d["inputs"]
-    table = Table(title=f"rules: {d['output']['name']} for ({in1['name']} rows, "
-                  f"{in2['name']} columns)", box=box.SIMPLE_HEAVY, title_justify="left")
-    table.add_column(f"{in1['name']} \\ {in2['name']}", style="bold")
+    table = Table(title=Text(f"rules: {d['output']['name']} for ({in1['name']} rows, "
+                             f"{in2['name']} columns)"), box=box.SIMPLE_HEAVY,
+                  title_justify="left")
+    table.add_column(Text(f"{in1['name']} \\ {in2['name']}"), style="bold")
     for s in in2["sets"]:
-        table.add_column(s["name"], justify="center")
+        table.add_column(Text(s["name"]), justify="center")
     styles = {0: "dim", 1: "", 2: "yellow", 3: "bold red"}
     out_names = [s["name"] for s in d["output"]["sets"]]
     for s, row in zip(in1["sets"], d["rules"], strict=True):
         cells = [Text(c, style=styles.get(out_names.index(c), "")) for c in row]
-        table.add_row(s["name"], *cells)
+        table.add_row(Text(s["name"]), *cells)
     return table
 
 

@@ -431,3 +431,37 @@ def test_overflowing_scenario_names_the_file(cli, write_scenario):
     result = cli("run", str(path), "--no-log")
     assert result.exit_code == 2
     assert str(path) in result.stderr and "overflow" in result.stderr
+
+
+def test_names_with_square_brackets_are_printed_literally(cli, write_scenario, tmp_path):
+    """Names are user text, never rich markup: '[/b]' used to crash every report (exit 1)
+    and '[red]' vanished from it."""
+    name = "lab [/b] [red]x"
+    path = write_scenario(f"""\
+        name: "{name}"
+        robot: {{start: [0, 0], velocity: [0.5, 0]}}
+        goal: {{position: [8, 0.3]}}
+        obstacles:
+          - {{position: [4, 0], name: "pillar [/2]"}}
+        planner:
+          fuzzy:
+            eta:
+              output:
+                name: "gain[/x]"
+                universe: [1, 100]
+                sets:
+                  - {{name: "[/]", mf: gauss, mean: 1, sigma: 14}}
+              rules: [{", ".join(['["[/]"' + ', "[/]"' * 7 + "]"] * 4)}]
+        """, "brackets")
+    log = tmp_path / "b.mcap"
+    for args in (("run", path, "-o", log), ("inspect", log),
+                 ("compare", "traditional", "vs", "fuzzy", "-s", path, "--no-log"),
+                 ("fuzzy", "show", "--scenario", path),
+                 ("fuzzy", "eval", "eta", "--d", "0.3", "--theta", "0", "--scenario", path)):
+        result = cli(*args)
+        assert result.exit_code == 0, (args, result.stdout)
+        text = " ".join(result.stdout.split())
+        expected = {"run": [name, "pillar [/2]"], "inspect": [name], "compare": [name],
+                    "fuzzy": ["gain[/x]"]}[args[0]]
+        for fragment in expected:
+            assert fragment in text, (args, fragment, text[:400])
