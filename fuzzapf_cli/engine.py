@@ -216,8 +216,16 @@ def simulate(
     obs_speed_max = float(np.hypot(obs_vel_m[:, 0], obs_vel_m[:, 1]).max()) if k else 0.0
     robot_r_m = robot_r * m
     reach_m = obs_r_m + robot_r_m
+    # what happened between the previous row and this one: obstacle index and time of first
+    # contact, and time the goal tolerance was first entered
     swept: tuple[int, float] | None = None
-    window = max(1, math.ceil(min(STUCK_WINDOW_S / dt, max_steps + 1)))
+    crossed: float | None = None
+    reached_at: float | None = None
+    goal_speed = math.hypot(v_goal[0], v_goal[1])
+    # A robot that must turn around at max_accel makes no progress while it does: the window
+    # covers twice the time from full speed one way to full speed the other.
+    window_s = STUCK_WINDOW_S if accel_m is None else max(STUCK_WINDOW_S, 4 * speed_m / accel_m)
+    window = max(1, math.ceil(min(window_s / dt, max_steps + 1)))
     best = math.hypot(goal[0] - x[0], goal[1] - x[1])
     best_step = 0
     progress_eps = STUCK_PROGRESS * speed_m * dt
@@ -239,19 +247,26 @@ def simulate(
         if progress is not None:
             progress(step, max_steps)
 
+        # Contact first: a step that ends inside the tolerance but touching an obstacle, or
+        # touched one on the way, is a collision (docs/model.md, "Termination").
         if swept is not None:
             i, when = swept
             outcome, reason = "collision", (f"passed through obstacles[{i}] between steps "
                                             f"(first contact at t = {when:.4g} s)")
             break
-        dist = math.hypot(goal[0] - x[0], goal[1] - x[1])
-        if dist <= tol_m:
-            outcome, reason = "reached", f"within {tol:g} of the goal at t = {t:g} s"
-            break
         rho_min = float(rho.min()) if k else math.inf
         if rho_min <= 0.0:
             i = int(rho.argmin())
             outcome, reason = "collision", f"touched obstacles[{i}] at t = {t:g} s"
+            break
+        if crossed is not None:
+            reached_at = crossed
+            outcome, reason = "reached", (f"passed within {tol:g} of the goal between steps "
+                                          f"(at t = {crossed:.4g} s)")
+            break
+        dist = math.hypot(goal[0] - x[0], goal[1] - x[1])
+        if dist <= tol_m:
+            outcome, reason = "reached", f"within {tol:g} of the goal at t = {t:g} s"
             break
         if step >= max_steps:
             break
@@ -294,6 +309,14 @@ def simulate(
             if through.any():
                 j = int(np.flatnonzero(through)[0])
                 swept = (j, t + first_contact(rel[j], disp[j], reach_m[j]) * dt)
+        # The goal tolerance entered and left again within the step (a robot crossing the
+        # goal at full speed): only possible when the goal is within a step's reach.
+        if dist <= tol_m + (math.hypot(v[0], v[1]) + goal_speed) * dt:
+            rel_g, disp_g = x - goal, v * dt - vg_dt
+            gap_g, _ = swept_gap(rel_g, disp_g, tol_m)
+            end_g = math.hypot(rel_g[0] + disp_g[0], rel_g[1] + disp_g[1])
+            if gap_g <= 0.0 and end_g > tol_m:  # inside at the next row: reached there
+                crossed = t + first_contact(rel_g, disp_g, tol_m) * dt
         x = x + v * dt
         if goal_moves:
             goal = goal + vg_dt
@@ -327,14 +350,19 @@ def simulate(
         if not np.isfinite(arr).all():
             raise SimulationError(f"{name} is not finite in the record (the scenario's gains or "
                                   "lengths overflow double precision); use smaller values")
-    return Run(scn, planner.name, record, compute_metrics(record, outcome, reason, dt,
-                                                               obs_r + robot_r))
+    metrics = compute_metrics(record, outcome, reason, dt, obs_r + robot_r, reached_at)
+    for name, value in metrics.to_dict().items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise SimulationError(f"the metric {name} overflows double precision ({value}); the "
+                                  "scenario's lengths or speeds are too large, use smaller values")
+    return Run(scn, planner.name, record, metrics)
 
 
 def compute_metrics(rec: Record, outcome: str, reason: str, dt: float,
-                    reach: FloatArray) -> Metrics:
+                    reach: FloatArray, reached_at: float | None = None) -> Metrics:
     """Whole-run metrics from a record (docs/model.md, "Metrics"); `reach` (k,) is the sum of
-    robot and obstacle radii, scenario units."""
+    robot and obstacle radii, scenario units; `reached_at` the time the goal tolerance was
+    entered between two rows (default: the last row's time)."""
     steps = len(rec) - 1
     seg = np.diff(rec.robot, axis=0)
     path_length = float(np.hypot(seg[:, 0], seg[:, 1]).sum())
@@ -358,7 +386,8 @@ def compute_metrics(rec: Record, outcome: str, reason: str, dt: float,
         min_clearance=min_clear,
         collisions=int(outcome == "collision"),
         oscillations=int((dh > OSCILLATION_ANGLE).sum()),
-        time_to_goal=steps * dt if outcome == "reached" else None,
+        time_to_goal=(reached_at if reached_at is not None else steps * dt)
+        if outcome == "reached" else None,
         mean_force=float(fmag.mean()),
         heading_smoothness=float(dh.sum()),
         reason=reason,

@@ -280,3 +280,51 @@ def test_first_contact_time_is_the_entry_point():
     # from x = -4 to +4 past a disc of reach 1 at distance 0: enters at x = -1, s = 3/8
     s = first_contact(np.array([-4.0, 0.0]), np.array([8.0, 0.0]), 1.0)
     assert s == pytest.approx(3 / 8)
+
+
+@pytest.mark.parametrize("planner", ["traditional", "fuzzy"])
+def test_a_step_ending_in_the_goal_and_in_an_obstacle_is_a_collision(planner):
+    """Contact is checked before the goal: landing inside the tolerance while overlapping an
+    obstacle is not a success."""
+    scn = _scn(robot={"start": [0, 0], "speed": 8.3, "radius": 0.5},
+               goal={"position": [10, 0], "tolerance": 2},
+               obstacles=[{"position": [8.6, 0], "radius": 0.5, "influence": 5}],
+               sim={"dt": 1.0, "max_steps": 10})
+    run = simulate(scn, planner)
+    assert run.record.clearance[-1].min() < 0
+    assert run.metrics.outcome == "collision", run.metrics.reason
+
+
+def test_crossing_the_goal_between_samples_is_reached():
+    """A step of 0.5 over a tolerance of 0.1: no sample lies within it, but the path does."""
+    scn = _scn(goal={"position": [10.25, 0], "tolerance": 0.1},
+               sim={"dt": 1.0, "max_steps": 100}, planner={"kind": "traditional"})
+    run = simulate(scn, "traditional")
+    dist = np.hypot(*(run.record.robot - run.record.goal).T)
+    assert (dist > 0.1).all()
+    assert run.metrics.outcome == "reached", run.metrics.reason
+    assert "between steps" in run.metrics.reason
+    # entered the tolerance 0.15 past x = 10 at 0.5 units/s: 0.3 s into step 20
+    assert run.metrics.time_to_goal == pytest.approx(20.3)
+    assert run.metrics.steps == 21
+
+
+def test_slow_acceleration_is_not_mistaken_for_stuck():
+    """At max_accel 1e-4 the robot needs minutes to build up speed; the no-progress window
+    grows with the time it needs to turn around (4·speed/max_accel)."""
+    scn = _scn(robot={"start": [0, 0], "velocity": [-0.5, 0], "max_accel": 0.005},
+               goal={"position": [20, 0]}, sim={"dt": 1.0, "max_steps": 2000})
+    run = simulate(scn, "traditional")
+    assert run.metrics.outcome == "reached", run.metrics.reason
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_overflowing_metric_is_a_simulation_error():
+    """Positions stay finite but the path length overflows: a user error, not exit 1."""
+    from fuzzapf_cli.engine import SimulationError
+
+    scn = _scn(robot={"start": [-8e307, 0], "speed": 1e308},
+               goal={"position": [8e307, 0], "tolerance": 1},
+               planner={"xi": 1e-300, "k_v": 0}, sim={"max_steps": 5})
+    with pytest.raises(SimulationError, match="path_length"):
+        simulate(scn, "traditional")
