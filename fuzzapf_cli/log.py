@@ -658,9 +658,14 @@ def summarize_log(path: str | Path) -> dict[str, Any]:
         result: dict[str, Any] | None = None
         if any(ch.topic == "/summary" for ch in summary.channels.values()):
             for _, _, msg in reader.iter_messages(topics=["/summary"]):
-                result = json.loads(msg.data)
+                try:
+                    result = json.loads(msg.data)
+                except ValueError as exc:
+                    raise LogError(f"{p}: its /summary message is not JSON ({exc})") from None
     ours = meta.get("fuzzapf", {})
     metrics = result.get("metrics") if isinstance(result, dict) else None
+    if not isinstance(metrics, dict):  # another tool's /summary: nothing we can show
+        metrics = None
     stats = summary.statistics
     return {
         "path": str(p),
@@ -693,9 +698,13 @@ def read_log(path: str | Path) -> LoggedRun:
     p = _check_file(path)
     with _opened(p) as (reader, summary, meta):
         ours = meta.get("fuzzapf")
-        if ours is None or not ours.get("format", "").startswith("fuzzapf-log/"):
+        if ours is None:
             raise LogError(f"{p}: an MCAP file, but not a fuzzapf log (no 'fuzzapf' "
                            "metadata record)")
+        fmt = ours.get("format", "")
+        if fmt != FORMAT:
+            raise LogError(f"{p}: its 'fuzzapf' metadata record says format {fmt!r}, not "
+                           f"{FORMAT!r}: written by another tool or by an incompatible version")
         attached = {a.name: a.data for a in reader.iter_attachments()}
         msgs: dict[str, list[tuple[int, bytes]]] = {t: [] for t in (*FLAT_TOPICS,
                                                                     "/summary")}

@@ -521,3 +521,30 @@ def test_no_stale_golden_files_and_small_total() -> None:
     present = {p.name for p in GOLDEN_DIR.glob("*.npz")}
     assert present - wanted == set(), f"stale golden files; run `{golden.COMMAND}`"
     assert sum(p.stat().st_size for p in GOLDEN_DIR.glob("*.npz")) < 2_000_000
+
+
+def _foreign_log(path: Path, fmt: str, summary: bytes) -> Path:
+    """A valid MCAP with a 'fuzzapf' metadata record and a /summary of our choosing."""
+    with path.open("wb") as f:
+        w = Writer(f)
+        w.start()
+        w.add_metadata("fuzzapf", {"format": fmt, "scenario": "a", "planner": "fuzzy"})
+        sid = w.register_schema(name="fuzzapf.Summary", encoding="jsonschema", data=b"{}")
+        cid = w.register_channel(topic="/summary", message_encoding="json", schema_id=sid)
+        w.add_message(cid, log_time=0, data=summary, publish_time=0)
+        w.finish()
+    return path
+
+
+def test_another_tools_summary_is_not_taken_for_ours(tmp_path: Path) -> None:
+    """/summary whose metrics are not a mapping: inspect shows no metrics (it used to crash
+    with AttributeError, exit 1); JSON that is not JSON is a LogError."""
+    info = summarize_log(_foreign_log(tmp_path / "a.mcap", "x", b'{"metrics": 5}'))
+    assert info["metrics"] is None and info["outcome"] is None
+    with pytest.raises(LogError, match="not JSON"):
+        summarize_log(_foreign_log(tmp_path / "b.mcap", "x", b"{nope"))
+
+
+def test_read_log_names_a_foreign_format(tmp_path: Path) -> None:
+    with pytest.raises(LogError, match="says format 'x'"):
+        read_log(_foreign_log(tmp_path / "a.mcap", "x", b"{}"))
