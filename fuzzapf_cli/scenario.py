@@ -26,7 +26,9 @@ from pydantic import (
     BaseModel,
     BeforeValidator,
     ConfigDict,
+    Discriminator,
     Field,
+    Tag,
     ValidationError,
     field_validator,
     model_validator,
@@ -195,7 +197,20 @@ class TrapSet(_SetBase):
         return p
 
 
-FuzzySet = Annotated[Union[GaussSet, TriSet, TrapSet], Field(discriminator="mf")]  # noqa: UP007
+def _mf_kind(value: Any) -> str | None:
+    """The set's kind: its `mf`, "gauss" when omitted (the default the schema states)."""
+    if isinstance(value, dict):
+        return value.get("mf", "gauss")
+    return getattr(value, "mf", None)
+
+
+FuzzySet = Annotated[
+    Union[  # noqa: UP007
+        Annotated[GaussSet, Tag("gauss")], Annotated[TriSet, Tag("tri")],
+        Annotated[TrapSet, Tag("trap")],
+    ],
+    Discriminator(_mf_kind),
+]
 
 
 class FuzzyVariable(_Model):
@@ -643,6 +658,9 @@ def _message(err: dict[str, Any], loc: Loc, data_here: Any) -> str:
         return f"must be one of {ctx.get('expected')}, got {err['input']!r}"
     if kind == "union_tag_invalid":
         return f"unknown kind {ctx.get('tag')!r}; expected one of {ctx.get('expected_tags')}"
+    if kind == "union_tag_not_found":  # a fuzzy set that is not a mapping
+        return (f"must be a mapping such as {{name: NA, mf: gauss, mean: 1, sigma: 5}}, got "
+                f"{_kind_of(err['input'])}")
     msg = err["msg"]
     return msg.removeprefix("Value error, ")
 
@@ -659,8 +677,8 @@ def _problems_from(exc: ValidationError, marked: _Marked, path: str) -> list[Pro
     problems: list[Problem] = []
     for err in exc.errors():
         raw_loc = tuple(err["loc"])
-        if err["type"] == "union_tag_invalid":
-            raw_loc += (err["ctx"]["discriminator"].strip("'"),)
+        if err["type"] == "union_tag_invalid":  # only fuzzy sets are tagged unions
+            raw_loc += ("mf",)
         ctx_err = (err.get("ctx") or {}).get("error")
         subs = ctx_err.problems if isinstance(ctx_err, Located) else [((), None)]
         for rel, sub_msg in subs:

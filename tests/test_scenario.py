@@ -20,6 +20,9 @@ robot: {start: [0, 0], velocity: [0.2, 0.4]}
 goal: {position: [10, 10]}
 """
 
+RULES_ALL_NA = "      rules:\n" + "".join(
+    "        - [NA, NA, NA, NA, NA, NA, NA, NA]\n" for _ in range(4))
+
 # (case, yaml text, expected line, expected field, fragment of the message)
 BAD = [
     ("yaml-syntax", "robot: {start: [0, 0]\ngoal: {position: [1, 1]}\n", 2, "", "YAML syntax"),
@@ -55,6 +58,9 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("set-not-a-mapping", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
+     "        name: eta\n        universe: [1, 100]\n        sets:\n          - NA\n", 10,
+     "planner.fuzzy.eta.output.sets[0]", "must be a mapping such as"),
     ("number-key", "robot:\n  start: [0, 0]\n  1: 2\ngoal: {position: [1, 1]}\n", 3, "robot",
      "the key 1 reads as a number"),
     ("null-key", MINIMAL + "null: 3\n", 3, "", "reads as null"),
@@ -267,3 +273,15 @@ def test_internal_error_exits_1_without_traceback(monkeypatch, capsys):
     monkeypatch.setitem(cli._DEBUG, "on", False)
     with pytest.raises(RuntimeError, match="kaboom"):
         cli.main()
+
+
+def test_gaussian_set_may_omit_mf(tmp_path):
+    """The schema says mf defaults to gauss; the loader agrees."""
+    sets = "        sets:\n          - {name: NA, mean: 1, sigma: 14}\n"
+    base = MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n        name: eta\n" \
+        "        universe: [1, 100]\n"
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.write_text(base + sets + RULES_ALL_NA)
+    b.write_text(base + sets.replace("{name: NA,", "{name: NA, mf: gauss,") + RULES_ALL_NA)
+    sa, sb = load_scenario(a), load_scenario(b)
+    assert sa.planner.fuzzy.eta.output == sb.planner.fuzzy.eta.output
