@@ -629,6 +629,9 @@ def _message(err: dict[str, Any], loc: Loc, data_here: Any) -> str:
         return f"unknown key {key!r}" + _did_you_mean(key, fields)
     if kind == "missing":
         return "required key is missing"
+    if kind == "short_tuple":
+        got = err["input"]
+        return f"must have exactly {ctx['want']} numbers, got {len(got)}: {got!r}"
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
               "less_than_equal": "<="}[kind]
@@ -673,9 +676,30 @@ def _kind_of(value: Any) -> str:
     return repr(value)
 
 
+def _short_tuples(errors: list[Any], data: Any) -> list[Any]:
+    """A tuple given too few items ([30] for [x, y]) gives one 'missing' error per absent
+    index; turn them into one too-short error at the list itself."""
+    out: list[Any] = []
+    by_list: dict[Loc, dict[str, Any]] = {}
+    for err in errors:
+        loc = tuple(err["loc"])
+        if err["type"] == "missing" and loc and isinstance(loc[-1], int):
+            parent, node = _resolve(loc[:-1], data)
+            if isinstance(node, list) and loc[-1] >= len(node):
+                short = by_list.get(parent)
+                if short is None:
+                    short = by_list[parent] = {"type": "short_tuple", "loc": loc[:-1],
+                                               "input": node, "ctx": {"want": 0}}
+                    out.append(short)
+                short["ctx"]["want"] = max(short["ctx"]["want"], loc[-1] + 1)
+                continue
+        out.append(err)
+    return out
+
+
 def _problems_from(exc: ValidationError, marked: _Marked, path: str) -> list[Problem]:
     problems: list[Problem] = []
-    for err in exc.errors():
+    for err in _short_tuples(exc.errors(), marked.data):
         raw_loc = tuple(err["loc"])
         if err["type"] == "union_tag_invalid":  # only fuzzy sets are tagged unions
             raw_loc += ("mf",)

@@ -58,6 +58,12 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("one-number-position", "robot: {start: [0, 0]}\ngoal: {position: [30]}\n", 2,
+     "goal.position", "must have exactly 2 numbers, got 1"),
+    ("two-point-tri", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
+     "        name: eta\n        universe: [1, 100]\n        sets:\n"
+     "          - {name: NA, mf: tri, points: [1, 2]}\n", 10,
+     "planner.fuzzy.eta.output.sets[0].points", "must have exactly 3 numbers, got 2"),
     ("set-not-a-mapping", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
      "        name: eta\n        universe: [1, 100]\n        sets:\n          - NA\n", 10,
      "planner.fuzzy.eta.output.sets[0]", "must be a mapping such as"),
