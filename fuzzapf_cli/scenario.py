@@ -318,9 +318,47 @@ class FuzzyConfig(_Model):
     def _onto_paper(cls, data: Any) -> Any:
         if data is None:
             data = {}
-        if isinstance(data, dict):
-            return _deep_merge(paper_fuzzy_spec(), data)
-        return data
+        if not isinstance(data, dict):
+            return data
+        merged = _deep_merge(paper_fuzzy_spec(), data)
+        # New sets with the paper's rules kept: one message, not one per stale rule cell
+        # (all at the same line, since those cells are not in the file).
+        problems = [((key,), msg) for key in ("eta", "k_v_rep")
+                    if isinstance(data.get(key), dict) and "rules" not in data[key]
+                    and {"inputs", "output"} & set(data[key])
+                    and (msg := _stale_rules(merged[key]))]
+        if problems:
+            raise Located(problems)
+        return merged
+
+
+def _stale_rules(spec: Any) -> str | None:
+    """Why the paper's rule table does not fit `spec`'s (new) sets, or None if it does or if
+    anything else is wrong with `spec` (the usual checks then speak)."""
+    try:
+        ControllerSpec.model_validate(spec)
+        return None
+    except ValidationError as exc:
+        errors = exc.errors()
+        only_rules = all(
+            isinstance(ctx := (e.get("ctx") or {}).get("error"), Located)
+            and all(loc[:1] == ("rules",) for loc, _ in ctx.problems) for e in errors)
+        if not only_rules:
+            return None
+    try:
+        ins, out, rules = spec["inputs"], spec["output"], spec["rules"]
+        labels = {lab for st in out["sets"] for lab in (st["name"], *st.get("aliases", ()))}
+        shape = (len(ins[0]["sets"]), len(ins[1]["sets"]))
+        cells = {c for row in rules for c in row}
+        if (len(rules), len(rules[0])) == shape and cells <= labels:
+            return None
+        names = (ins[0]["name"], ins[1]["name"], out["name"])
+    except (KeyError, IndexError, TypeError):
+        return None
+    return (f"new sets, but the paper's rule table is kept and no longer fits ({len(rules)}×"
+            f"{len(rules[0])} cells of {', '.join(sorted(cells))}; the sets give "
+            f"{shape[0]}×{shape[1]} of {', '.join(sorted(labels))}): give `rules` too, one row "
+            f"per set of {names[0]!r}, one set of {names[2]!r} per set of {names[1]!r}")
 
 
 def _paper_fuzzy() -> FuzzyConfig:

@@ -58,6 +58,10 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("new-sets-old-rules", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
+     "        name: eta\n        universe: [1, 100]\n        sets:\n"
+     "          - {name: LOW, mean: 1, sigma: 14}\n", 6, "planner.fuzzy.eta",
+     "give `rules` too"),
     ("one-number-position", "robot: {start: [0, 0]}\ngoal: {position: [30]}\n", 2,
      "goal.position", "must have exactly 2 numbers, got 1"),
     ("two-point-tri", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
@@ -291,3 +295,13 @@ def test_gaussian_set_may_omit_mf(tmp_path):
     b.write_text(base + sets.replace("{name: NA,", "{name: NA, mf: gauss,") + RULES_ALL_NA)
     sa, sb = load_scenario(a), load_scenario(b)
     assert sa.planner.fuzzy.eta.output == sb.planner.fuzzy.eta.output
+
+
+def test_new_sets_with_stale_default_rules_is_one_problem(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text(MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n        name: eta\n"
+                 "        universe: [1, 100]\n        sets:\n"
+                 "          - {name: LOW, mean: 1, sigma: 14}\n")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p)
+    assert len(info.value.problems) == 1
