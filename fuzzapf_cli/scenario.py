@@ -232,6 +232,12 @@ class FuzzyVariable(_Model):
             if isinstance(s, GaussSet) and lo < hi and s.sigma < 1e-9 * (hi - lo):
                 problems.append((("sets", i, "sigma"), f"sigma {s.sigma:g} is too small for "
                                  f"the universe [{lo:g}, {hi:g}] (at least 1e-9 of its width)"))
+            if (self.period is not None and not isinstance(s, GaussSet)
+                    and s.points[-1] - s.points[0] > self.period):
+                # wrapped into one period around its peak, a wider set would be cut off
+                problems.append((("sets", i, "points"), f"the set spans "
+                                 f"{s.points[-1] - s.points[0]:g}, more than the period "
+                                 f"{self.period:g}"))
             for label in (s.name, *s.aliases):
                 if label in seen:
                     problems.append(
@@ -264,6 +270,10 @@ class ControllerSpec(_Model):
         rows, cols = (len(v.sets) for v in self.inputs)
         names = [s.name for s in self.output.sets]
         problems: list[tuple[tuple[str | int, ...], str]] = []
+        if self.output.universe[0] < 0:
+            problems.append((("output", "universe"), "a gain cannot be negative (a negative η "
+                             "or K'_v pulls the robot toward the obstacle): the output universe "
+                             f"must start at 0 or above, not {self.output.universe[0]:g}"))
         if self.output.period is not None:
             problems.append((("output", "period"), "an output universe cannot be periodic: the "
                              "centroid is taken over a straight interval"))

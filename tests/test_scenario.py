@@ -58,6 +58,14 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("negative-gain-universe", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
+     "        universe: [-100, -1]\n", 7, "planner.fuzzy.eta.output.universe",
+     "a gain cannot be negative"),
+    ("periodic-set-wider-than-period", MINIMAL + "planner:\n  fuzzy:\n    eta:\n"
+     "      inputs:\n        - {name: d, universe: [0, 2], sets: [{name: A, mean: 1, sigma: 1}]}"
+     "\n        - name: theta\n          universe: [-3.2, 3.2]\n          period: 6.4\n"
+     "          sets: [{name: W, mf: tri, points: [-40, 0, 40]}]\n      rules: [[NA]]\n", 11,
+     "planner.fuzzy.eta.inputs[1].sets[0].points", "more than the period"),
     ("new-sets-old-rules", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
      "        name: eta\n        universe: [1, 100]\n        sets:\n"
      "          - {name: LOW, mean: 1, sigma: 14}\n", 6, "planner.fuzzy.eta",
