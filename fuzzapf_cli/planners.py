@@ -251,8 +251,9 @@ class FuzzyPlanner(ImprovedPlanner):
         h = reference_direction(w, self.cfg.theta_reference)
         d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
         eta, k_v = np.zeros_like(d), np.zeros_like(d)
-        eta[active] = self.eta_ctl.evaluate(d[active], theta[active])
-        k_v[active] = self.k_v_ctl.evaluate(dv[active], theta[active])
+        th = theta[active]
+        eta[active] = self.eta_ctl.evaluate(d[active], th)
+        k_v[active] = self.k_v_ctl.evaluate(dv[active], th)
         return eta, k_v
 
 
