@@ -9,6 +9,7 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import os
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -189,11 +190,12 @@ def schema(
     Example: [bold]fuzzapf schema -o scenario.schema.json[/bold]
     """
     text = json.dumps(Scenario.model_json_schema(), indent=2) + "\n"
-    if output:
+    if output is not None:
         with _user_errors():
             try:
-                Path(output).parent.mkdir(parents=True, exist_ok=True)
-                Path(output).write_text(text, encoding="utf-8")
+                target = _output_file(output)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.write_text(text, encoding="utf-8")
             except OSError as exc:
                 raise UserError(f"cannot write {output}: {exc.strerror or exc}") from None
         err.print(f"wrote {output}", markup=False)
@@ -273,6 +275,28 @@ def _simulate(scn: Scenario, planner: str | None, source: str,
             raise UserError(f"{source}: {exc}") from None
 
 
+def _output_file(raw: str | Path) -> Path:
+    """Check an output path before any work: a file name, not a folder, a device or a FIFO;
+    a symlink is followed (the atomic log rename would replace the link itself)."""
+    text = str(raw)
+    if not text:
+        raise UserError("the output path is empty")
+    if text.endswith(("/", os.sep)):
+        raise UserError(f"{text}: ends with '/', so names a folder; give a file name")
+    path = Path(text)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
+    if path.exists() and not path.is_file():
+        kind = "a folder" if path.is_dir() else "not a regular file"
+        raise UserError(f"{text}: is {kind}; give a file name")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise UserError(f"{text}: {parent} is a file, not a folder")
+            break
+    return path
+
+
 def _write_log(run_: Run, path: Path) -> str:
     """Write the run's MCAP log to `path` (parents created); return the path as shown."""
     from .log import write_run
@@ -293,8 +317,8 @@ def run(
     ] = DEFAULT_SCENARIO,
     planner: PlannerOpt = None,
     out_path: Annotated[
-        Path | None,
-        typer.Option("--out", "-o", metavar="LOG.mcap", dir_okay=False,
+        str | None,
+        typer.Option("--out", "-o", metavar="LOG.mcap",
                      help="Where to write the MCAP log. Default: runs/<scenario>-<planner>.mcap."),
     ] = None,
     no_log: NoLogOpt = False,
@@ -321,10 +345,11 @@ def run(
             _check_planner(planner)
         if no_log and out_path is not None:
             raise UserError("--out and --no-log contradict each other; pass one of them")
+        target = None if out_path is None else _output_file(out_path)
         scn = _load(scenario)
         with StepProgress(err, f"{scn.name} · {planner or scn.planner.kind}") as bar:
             result = _simulate(scn, planner, str(resolve_scenario(scenario)), bar)
-        log = None if no_log else _write_log(result, out_path or _log_path(scn, result.planner))
+        log = None if no_log else _write_log(result, target or _log_path(scn, result.planner))
     summary = run_summary(result, log)
     info = err if as_json else out
     if as_json:
@@ -479,8 +504,8 @@ def plot(
     logs: Annotated[list[Path], typer.Argument(metavar="LOG.mcap...",
                                                help="One log, or several to overlay.")],
     out_file: Annotated[
-        Path, typer.Option("--out", "-o", metavar="OUT.png|svg|pdf|gif", dir_okay=False,
-                           help="Output file; its suffix picks a figure or an animation.")
+        str, typer.Option("--out", "-o", metavar="OUT.png|svg|pdf|gif",
+                          help="Output file; its suffix picks a figure or an animation.")
     ],
     field: Annotated[bool, typer.Option(
         "--field", help="Draw the planner's potential field and force arrows.")] = False,
@@ -498,7 +523,7 @@ def plot(
     PNG/SVG/PDF give the path figure (obstacles with their dashed influence range, tracks of
     moving bodies, □ start/end, ✕ collisions) with panels of |F| , η and K'_v, and clearance
     over time; several logs are overlaid with a legend. GIF gives an animation. Needs the
-    plot extra: pip install 'fuzzapf[plot]'.
+    plot extra: pip install 'fuzzapf\\[plot]'.
 
     Example: [bold]fuzzapf plot runs/fig4_goal_near_obstacle-fuzzy.mcap -o fig4.png[/bold]
     """
@@ -510,7 +535,7 @@ def plot(
 
         names = PANELS if panels is None else tuple(
             p.strip() for p in panels.split(",") if p.strip() and p.strip() != "none")
-        path = plot_runs([load_for_plot(p) for p in logs], out_file, panels=names,
+        path = plot_runs([load_for_plot(p) for p in logs], _output_file(out_file), panels=names,
                          field=field, at=at, stride=stride)
     err.print(f"wrote {path}", markup=False)
 
@@ -595,8 +620,7 @@ def fuzzy_eval(
 
 @fuzzy_app.command("surface")
 def fuzzy_surface(
-    out_file: Annotated[Path, typer.Option("--out", "-o", metavar="OUT.png|svg",
-                                           dir_okay=False)] = Path("fig3.png"),
+    out_file: Annotated[str, typer.Option("--out", "-o", metavar="OUT.png|svg|pdf")] = "fig3.png",
     scenario: ScenarioOpt = None,
 ) -> None:
     """Draw both controllers' input–output surfaces (as the paper's Fig 3) and the membership
@@ -607,7 +631,7 @@ def fuzzy_surface(
     with _user_errors(), _plot_errors():
         from .plot import plot_fuzzy_surfaces
 
-        path = plot_fuzzy_surfaces(out_file, _controllers(scenario))
+        path = plot_fuzzy_surfaces(_output_file(out_file), _controllers(scenario))
     err.print(f"wrote {path}", markup=False)
 
 

@@ -101,6 +101,10 @@ class Units(_Model):
     )
 
 
+#: Longest run a log can hold: its times are integer nanoseconds below 2^63.
+MAX_SIM_SECONDS = 9.2e9
+
+
 class Sim(_Model):
     dt: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=1e-6)] = Field(
         _D["sim"]["dt"], description="Time step in seconds (at least 1e-6).")
@@ -110,6 +114,15 @@ class Sim(_Model):
     seed: Int = Field(
         _D["sim"]["seed"], description="Seed for anything random in the run."
     )
+
+    @model_validator(mode="after")
+    def _fits_the_log_clock(self) -> Sim:
+        # logs stamp messages in integer nanoseconds (MCAP): at most 2^63 ns ≈ 292 years
+        if self.dt * self.max_steps > MAX_SIM_SECONDS:
+            raise Located([(("dt",), f"dt × max_steps = {self.dt * self.max_steps:.3g} s is "
+                            f"longer than a log can stamp ({MAX_SIM_SECONDS:.3g} s of "
+                            "nanoseconds in 64 bits); use a smaller dt or max_steps")])
+        return self
 
 
 class Robot(_Model):

@@ -465,3 +465,30 @@ def test_names_with_square_brackets_are_printed_literally(cli, write_scenario, t
                     "fuzzy": ["gain[/x]"]}[args[0]]
         for fragment in expected:
             assert fragment in text, (args, fragment, text[:400])
+
+
+def test_output_paths_that_are_not_files_are_refused_up_front(cli, tmp_path):
+    """A trailing '/', a file as a parent folder, a FIFO: exit 2 before simulating, and the
+    FIFO is left alone (the atomic rename used to replace it with a regular file)."""
+    import os
+    import stat
+
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    for target, fragment in ((f"{tmp_path}/newdir/", "names a folder"),
+                             (f"{afile}/x.mcap", "is a file, not a folder"),
+                             (str(fifo), "not a regular file"), (str(tmp_path), "is a folder")):
+        result = cli("run", "fig4_goal_near_obstacle", "-o", target)
+        assert result.exit_code == 2, target
+        assert fragment in result.stderr, (target, result.stderr)
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert not (tmp_path / "newdir").exists()
+
+
+def test_log_written_through_a_symlink_keeps_the_link(cli, tmp_path):
+    real, link = tmp_path / "real.mcap", tmp_path / "link.mcap"
+    link.symlink_to(real)
+    assert cli("run", "fig4_goal_near_obstacle", "-o", link).exit_code == 0
+    assert link.is_symlink() and real.is_file() and real.stat().st_size > 0

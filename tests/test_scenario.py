@@ -58,6 +58,8 @@ BAD = [
     ("duplicate-key", "robot: {start: [0, 0]}\ngoal: {position: [1, 1]}\nrobot: {start: [1, 0]}\n",
      3, "robot", "duplicate key"),
     ("empty-file", "", 1, "", "empty"),
+    ("run-longer-than-the-log-clock", MINIMAL + "sim: {dt: 1.0e10, max_steps: 5}\n", 3, "sim.dt",
+     "longer than a log can stamp"),
     ("negative-gain-universe", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
      "        universe: [-100, -1]\n", 7, "planner.fuzzy.eta.output.universe",
      "a gain cannot be negative"),
