@@ -827,17 +827,26 @@ def parse_scenario(text: str, path: str = "<string>", *, stem: str | None = None
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file. Raises ScenarioError (a ValueError) on any problem."""
     p = Path(path)
+    line = column = None
     try:
-        text = p.read_text(encoding="utf-8")
+        raw = p.read_bytes()
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         why = "no such file"
     except IsADirectoryError:
         why = "is a directory, not a scenario file"
-    except (OSError, UnicodeDecodeError) as exc:
-        why = f"cannot read: {exc}"
+    except UnicodeDecodeError as exc:
+        before = raw[: exc.start]
+        line = before.count(b"\n") + 1
+        # column in characters of the valid text before the bad byte on its line
+        column = len(before[before.rfind(b"\n") + 1:].decode("utf-8", "replace")) + 1
+        why = (f"not UTF-8 text (the byte 0x{raw[exc.start]:02x} here is not valid UTF-8);"
+               " save the file as UTF-8")
+    except OSError as exc:
+        why = f"cannot read: {exc.strerror or exc}"
     else:
         return parse_scenario(text, str(p), stem=p.stem)
-    raise ScenarioError([Problem(str(p), None, None, "", why)])
+    raise ScenarioError([Problem(str(p), line, column, "", why)])
 
 
 # --------------------------------------------------------------------------- bundled files

@@ -315,3 +315,15 @@ def test_new_sets_with_stale_default_rules_is_one_problem(tmp_path):
     with pytest.raises(ScenarioError) as info:
         load_scenario(p)
     assert len(info.value.problems) == 1
+
+
+def test_non_utf8_file_is_located(tmp_path, cli):
+    p = tmp_path / "latin1.yaml"
+    p.write_bytes("robot: {start: [0, 0]}\nname: caf\u00e9\n".encode("latin-1"))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p)
+    (problem,) = info.value.problems
+    assert (problem.line, problem.column) == (2, 10)
+    assert "not UTF-8" in problem.message
+    result = cli("validate", p)
+    assert result.exit_code == 2 and f"{p}:2:10:" in result.stdout
