@@ -63,6 +63,7 @@ app = typer.Typer(
         " traditional vs fuzzy[/bold]."
     ),
     rich_markup_mode="rich",
+    no_args_is_help=True,
     context_settings={"help_option_names": ["-h", "--help"]},
     pretty_exceptions_enable=False,
     add_completion=False,

@@ -403,6 +403,18 @@ def _log_if_wide(ax: Axes, values: FloatArray) -> bool:
     return False
 
 
+def _obstacle_colours(runs: Sequence[PlotRun]) -> list[str]:
+    """One colour per obstacle: for one run, distinct colours for the obstacles that get
+    their own panel lines (`_shown_obstacles`) and grey for the rest, so a colour names one
+    obstacle; for several runs all grey (the runs own the colours)."""
+    k = len(runs[0].scenario.obstacles)
+    out = [OBSTACLE_GREY] * k
+    if len(runs) == 1:
+        for n, j in enumerate(_shown_obstacles(runs)[0]):
+            out[j] = OBSTACLE_PALETTE[n % len(OBSTACLE_PALETTE)]
+    return out
+
+
 def _shown_obstacles(runs: Sequence[PlotRun]) -> tuple[list[int], int]:
     """Obstacles to draw per-obstacle lines for (the closest ones), and how many were left out.
 
@@ -835,9 +847,7 @@ def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
     scn = runs[0].scenario
     k = len(scn.obstacles)
     colours = _run_colours(runs)
-    single = len(runs) == 1
-    obstacle_colours = [OBSTACLE_PALETTE[j % len(OBSTACLE_PALETTE)] if single else OBSTACLE_GREY
-                        for j in range(k)]
+    obstacle_colours = _obstacle_colours(runs)
     frozen = _time_index(runs[0], at) if field else None
 
     view = _extent(runs, frozen)
@@ -905,6 +915,9 @@ def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
         for a in axes:
             a.grid(True, lw=0.4, alpha=0.4)
             a.tick_params(labelsize=7)
+            for line in a.get_lines():  # a one-sample series is an invisible line: mark it
+                if len(line.get_xdata()) == 1:
+                    line.set_marker("o")
             if row == len(panels):
                 a.set_xlabel("t [s]", fontsize=8)
         first_t = first_t or axes[0]
@@ -1005,8 +1018,9 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
     arrow_len = 0.08 * max(x1 - x0, y1 - y0)
 
     obs_patches = []
+    obstacle_colours = _obstacle_colours(runs)
     for j, ob in enumerate(scn.obstacles):
-        c = OBSTACLE_PALETTE[j % len(OBSTACLE_PALETTE)] if single else OBSTACLE_GREY
+        c = obstacle_colours[j]
         body = Circle(rec.obstacles[0, j], ob.radius, fc=c, ec=c, alpha=0.6, zorder=3)
         infl = Circle(rec.obstacles[0, j], ob.radius + ob.influence, fill=False, ec=c,
                       ls=(0, (4, 3)), lw=0.9, zorder=2)
@@ -1017,8 +1031,7 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
         obs_patches.append((body, infl))
     # a marker too: at full-path scale a true-size body can be a pixel wide
     obs_dots = ax.scatter(rec.obstacles[0, :, 0], rec.obstacles[0, :, 1], s=18, zorder=4,
-                          c=[OBSTACLE_PALETTE[j % len(OBSTACLE_PALETTE)] if single
-                             else OBSTACLE_GREY for j in range(len(scn.obstacles))])
+                          c=obstacle_colours)
     if _is_moving(rec.goal):
         ax.plot(*rec.goal.T, color=GOAL_COLOUR, lw=0.7, ls=(0, (1, 2)), alpha=0.6)
     (goal,) = ax.plot([], [], "^", ms=9, color=GOAL_COLOUR, zorder=6)
@@ -1149,7 +1162,8 @@ def _write_gif(fig: Figure, update: Any, frames: Sequence[int], out: Path, fps: 
         images.append(img)
     out.parent.mkdir(parents=True, exist_ok=True)
     # the last frame stays up a while before the loop restarts
-    durations = [round(1000 / fps)] * (len(images) - 1) + [round(1000 * GIF_HOLD_S)]
+    # GIF delays are whole hundredths of a second (pillow truncates milliseconds to them)
+    durations = [10 * round(100 / fps)] * (len(images) - 1) + [round(1000 * GIF_HOLD_S)]
     images[0].save(out, save_all=True, append_images=images[1:], duration=durations,
                    loop=0, optimize=False, disposal=1, transparency=_CLEAR)
 
@@ -1169,7 +1183,7 @@ def plot_runs(runs: list[PlotRun], out: Path, *, panels: Sequence[str] = PANELS,
     suffix = out.suffix.lower()
     if suffix in ANIMATION_SUFFIXES:
         if field or at is not None:
-            raise PlotError("--field / --at apply to still images (.png, .svg), not to .gif")
+            raise PlotError("--field / --at apply to still images (.png, .svg, .pdf), not to .gif")
         return animate_runs(runs, out, stride=stride)
     if suffix not in STILL_SUFFIXES:
         known = ", ".join(STILL_SUFFIXES + ANIMATION_SUFFIXES)

@@ -492,3 +492,9 @@ def test_log_written_through_a_symlink_keeps_the_link(cli, tmp_path):
     link.symlink_to(real)
     assert cli("run", "fig4_goal_near_obstacle", "-o", link).exit_code == 0
     assert link.is_symlink() and real.is_file() and real.stat().st_size > 0
+
+
+def test_no_arguments_prints_the_help(cli):
+    result = cli()
+    assert "fuzzapf scenarios" in result.stdout and "Commands" in result.stdout
+    assert "Traceback" not in result.stdout + result.stderr

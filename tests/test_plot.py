@@ -255,3 +255,30 @@ def test_overlay_of_different_worlds_is_refused(fig4: list[PlotRun], fig6: PlotR
                                                 tmp_path: Path) -> None:
     with pytest.raises(PlotError, match="cannot overlay fig6_moving"):
         plot.plot_runs([fig4[0], fig6], tmp_path / "x.png")
+
+
+def test_a_colour_names_one_obstacle() -> None:
+    """Nine obstacles: the ones with their own panel lines get distinct colours (the palette
+    used to repeat every 8, so obstacles 0 and 8 shared one); the rest are grey."""
+    far = "".join(f"  - {{position: [{-30 + 2 * j}, 40]}}\n" for j in range(8))
+    scn = parse_scenario("robot: {start: [0, 0], velocity: [0.3, 0.3]}\n"
+                         "goal: {position: [30, 30]}\nobstacles:\n" + far
+                         + "  - {position: [20, 18]}\n", "nine.yaml")
+    (run,) = [PlotRun.from_run(simulate(scn, "fuzzy"))]
+    colours = plot._obstacle_colours([run])
+    shown, _ = plot._shown_obstacles([run])
+    assert 8 in shown and len(shown) == plot.MAX_OBSTACLE_LINES
+    assert len({colours[j] for j in shown}) == len(shown)
+    assert all(colours[j] == plot.OBSTACLE_GREY for j in range(9) if j not in shown)
+
+
+def test_one_sample_run_is_drawn_with_markers(tmp_path: Path) -> None:
+    """A run that ends at its first row (start inside the goal tolerance) still shows its
+    single sample in every panel."""
+    scn = parse_scenario("robot: {start: [10, 10]}\ngoal: {position: [10.2, 10.1]}\n"
+                         "obstacles:\n  - {position: [15, 15], influence: 5}\n", "at_goal.yaml")
+    run = PlotRun.from_run(simulate(scn, "fuzzy"))
+    assert len(run.record) == 1
+    fig = plot.path_figure([run])
+    lines = [ln for ax in fig.axes[1:] for ln in ax.get_lines() if len(ln.get_xdata()) == 1]
+    assert lines and all(ln.get_marker() == "o" for ln in lines)
