@@ -407,6 +407,14 @@ def compare(
         if not names:
             raise UserError("name at least one planner, e.g. `fuzzapf compare traditional "
                             "vs fuzzy`")
+        if plot_dir is not None:  # before simulating: a bad folder should not cost the runs
+            try:
+                plot_dir.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise UserError(f"--plot {plot_dir}: cannot make this folder: "
+                                f"{exc.strerror or exc}") from None
+            if not os.access(plot_dir, os.W_OK):
+                raise UserError(f"--plot {plot_dir}: this folder is not writable")
         refs = list(dict.fromkeys(scenario)) if scenario else list(bundled_scenarios())
         if not refs:
             raise UserError("no scenarios: pass --scenario FILE (no bundled scenarios found)")

@@ -498,3 +498,12 @@ def test_no_arguments_prints_the_help(cli):
     result = cli()
     assert "fuzzapf scenarios" in result.stdout and "Commands" in result.stdout
     assert "Traceback" not in result.stdout + result.stderr
+
+
+def test_compare_plot_folder_is_checked_before_simulating(cli, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    result = cli("compare", "traditional", "vs", "fuzzy", "-s", "fig4_goal_near_obstacle",
+                 "--no-log", "--plot", afile / "sub")
+    assert result.exit_code == 2 and "cannot make this folder" in result.stderr
+    assert "reached" not in result.stdout  # nothing was simulated
