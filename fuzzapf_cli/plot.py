@@ -794,11 +794,14 @@ def _panel_clearance(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
     ax.axhline(r, color="black", lw=0.9, ls="--")
     handles += [Line2D([], [], color=COLLISION_COLOUR, lw=0.9, label="contact"),
                 Line2D([], [], color="black", lw=0.9, ls="--", label=f"robot radius {r:g}")]
-    rho0 = sorted({o.influence for o in scn.obstacles})
-    if len(rho0) == 1:
-        ax.axhline(rho0[0], color=OBSTACLE_GREY, lw=0.8, ls=(0, (4, 3)))
+    # the influence distances of the obstacles drawn (a few distinct values at most)
+    shown, _ = _shown_obstacles(runs)
+    rho0 = sorted({scn.obstacles[j].influence for j in shown})
+    if len(rho0) <= 4:
+        for value in rho0:
+            ax.axhline(value, color=OBSTACLE_GREY, lw=0.8, ls=(0, (4, 3)))
         handles.append(Line2D([], [], color=OBSTACLE_GREY, lw=0.8, ls=(0, (4, 3)),
-                              label=f"ρ0 {rho0[0]:g}"))
+                              label="ρ0 " + ", ".join(f"{v:g}" for v in rho0)))
     if top > WIDE_RANGE * r / 2:
         # far obstacles would squash the near misses onto the axis; symlog keeps 0 (contact)
         # and the linear stretch below one robot radius
