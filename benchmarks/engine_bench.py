@@ -109,7 +109,7 @@ def batched(planner_name: str, episodes: int, k: int, repeats: int = 20) -> floa
     return e * repeats / (time.perf_counter() - t0)
 
 
-def parts(floor_step_us: float, k: int = 10) -> list[tuple[str, float]]:
+def parts(k: int = 10) -> list[tuple[str, float]]:
     """Cost of each part of a step (µs), k obstacles all inside their influence."""
     from fuzzapf_cli import fields
     from fuzzapf_cli.planners import World, fuzzy_inputs, make_planner, reference_direction
@@ -181,7 +181,7 @@ def main() -> None:
     floor_us = 1e6 / floor10
     print(f"parts of a step, 10 obstacles all inside their influence "
           f"(us, and in floor steps of {floor_us:.1f} us):")
-    for name, us in parts(floor_us):
+    for name, us in parts():
         print(f"  {name:<48} {us:7.1f} us {us / floor_us:6.2f}")
     for near in (False, True):
         t10 = engine("traditional", 10, steps, near=near) / floor10

@@ -285,16 +285,21 @@ def _output_file(raw: str | Path) -> Path:
     if text.endswith(("/", os.sep)):
         raise UserError(f"{text}: ends with '/', so names a folder; give a file name")
     path = Path(text)
-    if path.is_symlink():
-        path = Path(os.path.realpath(path))
-    if path.exists() and not path.is_file():
-        kind = "a folder" if path.is_dir() else "not a regular file"
-        raise UserError(f"{text}: is {kind}; give a file name")
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise UserError(f"{text}: {parent} is a file, not a folder")
-            break
+    try:
+        if path.is_symlink():
+            path = Path(os.path.realpath(path))
+            if path.is_symlink():
+                raise UserError(f"{text}: a symlink that leads nowhere (a loop)")
+        if path.exists() and not path.is_file():
+            kind = "a folder" if path.is_dir() else "not a regular file"
+            raise UserError(f"{text}: is {kind}; give a file name")
+        for parent in path.parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise UserError(f"{text}: {parent} is a file, not a folder")
+                break
+    except OSError as exc:  # e.g. a parent folder we may not look into
+        raise UserError(f"cannot write {text}: {exc.strerror or exc}") from None
     return path
 
 
@@ -407,14 +412,6 @@ def compare(
         if not names:
             raise UserError("name at least one planner, e.g. `fuzzapf compare traditional "
                             "vs fuzzy`")
-        if plot_dir is not None:  # before simulating: a bad folder should not cost the runs
-            try:
-                plot_dir.mkdir(parents=True, exist_ok=True)
-            except OSError as exc:
-                raise UserError(f"--plot {plot_dir}: cannot make this folder: "
-                                f"{exc.strerror or exc}") from None
-            if not os.access(plot_dir, os.W_OK):
-                raise UserError(f"--plot {plot_dir}: this folder is not writable")
         refs = list(dict.fromkeys(scenario)) if scenario else list(bundled_scenarios())
         if not refs:
             raise UserError("no scenarios: pass --scenario FILE (no bundled scenarios found)")
@@ -422,6 +419,14 @@ def compare(
         by_path = {resolve_scenario(ref).resolve(): ref for ref in reversed(refs)}
         refs = [ref for ref in refs if by_path[resolve_scenario(ref).resolve()] == ref]
         scns = [_load(ref) for ref in refs]
+        if plot_dir is not None:  # before simulating: a bad folder must not cost the runs
+            try:
+                plot_dir.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise UserError(f"--plot {plot_dir}: cannot make this folder: "
+                                f"{exc.strerror or exc}") from None
+            if not os.access(plot_dir, os.W_OK):
+                raise UserError(f"--plot {plot_dir}: this folder is not writable")
         seen: dict[str, str] = {}
         for ref, scn in zip(refs, scns, strict=True):
             stem = file_stem(scn.name)
@@ -544,7 +549,8 @@ def plot(
 
         names = PANELS if panels is None else tuple(
             p.strip() for p in panels.split(",") if p.strip() and p.strip() != "none")
-        path = plot_runs([load_for_plot(p) for p in logs], _output_file(out_file), panels=names,
+        target = _output_file(out_file)  # before reading the logs
+        path = plot_runs([load_for_plot(p) for p in logs], target, panels=names,
                          field=field, at=at, stride=stride)
     err.print(f"wrote {path}", markup=False)
 

@@ -37,7 +37,8 @@ RHO_MIN_FRACTION: float = 1e-3
 
 VelocityMode = Literal["closing", "literal"]
 
-_TINY = float(np.finfo(np.float64).tiny)
+#: Smallest positive normal double: a floor for norms that may be exactly 0.
+TINY = float(np.finfo(np.float64).tiny)
 
 
 def _f(a: ArrayLike) -> FloatArray:
@@ -55,7 +56,7 @@ def _unit(d: FloatArray) -> tuple[FloatArray, FloatArray]:
     zero (never NaN)."""
     norm = np.hypot(d[..., 0], d[..., 1])
     # d is exactly 0 wherever norm is, so dividing by a tiny floor gives the zero vector there
-    u = d / np.maximum(norm, _TINY)[..., None]
+    u = d / np.maximum(norm, TINY)[..., None]
     return norm, u
 
 

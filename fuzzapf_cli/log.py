@@ -647,6 +647,9 @@ def _opened(p: Path) -> Iterator[tuple[Any, Any, dict[str, dict[str, str]]]]:
         raise _corrupt(p, exc) from None
 
 
+_TEXT_METRICS = ("outcome", "reason")
+
+
 def summarize_log(path: str | Path) -> dict[str, Any]:
     """What `fuzzapf inspect` prints; reads only the summary section and /summary.
 
@@ -656,15 +659,20 @@ def summarize_log(path: str | Path) -> dict[str, Any]:
     p = _check_file(path)
     with _opened(p) as (reader, summary, meta):
         result: dict[str, Any] | None = None
-        if any(ch.topic == "/summary" for ch in summary.channels.values()):
+        ours = meta.get("fuzzapf", {})
+        # only our own /summary is read: another tool's may be anything (binary, other JSON)
+        if ours and any(ch.topic == "/summary" for ch in summary.channels.values()):
             for _, _, msg in reader.iter_messages(topics=["/summary"]):
                 try:
                     result = json.loads(msg.data)
                 except ValueError as exc:
                     raise LogError(f"{p}: its /summary message is not JSON ({exc})") from None
-    ours = meta.get("fuzzapf", {})
     metrics = result.get("metrics") if isinstance(result, dict) else None
-    if not isinstance(metrics, dict):  # another tool's /summary: nothing we can show
+    if isinstance(metrics, dict):  # keep what the report can show: texts and numbers
+        metrics = {k: v for k, v in metrics.items()
+                   if (isinstance(v, str) if k in _TEXT_METRICS else v is None
+                       or (isinstance(v, int | float) and not isinstance(v, bool)))}
+    else:
         metrics = None
     stats = summary.statistics
     return {

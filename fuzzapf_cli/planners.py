@@ -20,8 +20,6 @@ from .scenario import Planner as PlannerConfig
 
 FloatArray = NDArray[np.float64]
 
-_TINY = float(np.finfo(np.float64).tiny)
-
 
 @dataclass(slots=True)
 class World:
@@ -116,7 +114,7 @@ def fuzzy_inputs(
     )
     # norm = 0 only when both velocities are 0, and then along = 0: the floor gives ΔV = 0.
     # Clipped because rounding can put |ΔV| a hair above 1 when the velocities are parallel.
-    dv = np.minimum(np.maximum(along / np.maximum(norm, _TINY), -1.0), 1.0)
+    dv = np.minimum(np.maximum(along / np.maximum(norm, fields.TINY), -1.0), 1.0)
     return rho, theta, dv
 
 
@@ -173,11 +171,25 @@ class BasePlanner:
         rep = self.repulsion(w, rho, n_hat, eta, k_v_rep)
         return att + rep.sum(axis=-2), att, rho
 
+    def fixed_gains(self) -> tuple[float, float]:
+        """(η, K'_v) as scalars, valid while `gains` (defined beside this method) returns
+        them for every obstacle."""
+        return self.cfg.eta, self.cfg.k_v_rep
+
     def active_gains(
         self, w: World, rho: FloatArray, active: FloatArray
     ) -> tuple[FloatArray | float, FloatArray | float]:
-        """Gains for the hot path: the fixed gains, as scalars the force laws broadcast."""
-        return self.cfg.eta, self.cfg.k_v_rep
+        """Gains for the hot path, where only the `active` obstacles' gains matter.
+
+        The scalars of `fixed_gains` when the class that defines `gains` also defines
+        `fixed_gains` (the force laws broadcast them); otherwise `gains` of the fuzzy inputs,
+        so a subclass that overrides only `gains` still moves the robot as its record says.
+        """
+        cls = type(self)
+        if _defined_in(cls, "gains") is _defined_in(cls, "fixed_gains"):
+            return self.fixed_gains()
+        h = reference_direction(w, self.cfg.theta_reference)
+        return self.gains(*fuzzy_inputs(w, rho * self.cfg.length_unit, h))
 
     def active(self, w: World, rho: FloatArray) -> FloatArray:
         """Obstacles whose repulsion can be non-zero: inside ρ0 — or all of them when the
@@ -186,6 +198,11 @@ class BasePlanner:
         if self.uses_velocity and self.cfg.velocity_repulsion == "literal":
             return np.ones_like(rho, dtype=bool)
         return rho < w.rho0
+
+
+def _defined_in(cls: type, name: str) -> type:
+    """The class in `cls`'s MRO whose body defines `name`."""
+    return next(c for c in cls.__mro__ if name in vars(c))
 
 
 _REGISTRY: dict[str, type[BasePlanner]] = {}
@@ -209,7 +226,7 @@ class TraditionalPlanner(BasePlanner):
     def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
         return np.full_like(d, self.cfg.eta), np.zeros_like(d)
 
-    def active_gains(self, w, rho, active):  # type: ignore[no-untyped-def]
+    def fixed_gains(self) -> tuple[float, float]:
         return self.cfg.eta, 0.0
 
     def repulsion(self, w, rho, n_hat, eta, k_v_rep):  # type: ignore[no-untyped-def]

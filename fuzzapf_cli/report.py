@@ -462,7 +462,7 @@ class StepProgress:
             redirect_stdout=False, redirect_stderr=False,
         )
         self._bar.start()
-        self._task = self._bar.add_task(self.label, total=total)
+        self._task = self._bar.add_task(escape(self.label), total=total)
 
     def __call__(self, step: int, max_steps: int) -> None:
         if not self.enabled:

@@ -213,7 +213,8 @@ class TrapSet(_SetBase):
 def _mf_kind(value: Any) -> str | None:
     """The set's kind: its `mf`, "gauss" when omitted (the default the schema states)."""
     if isinstance(value, dict):
-        return value.get("mf", "gauss")
+        kind = value.get("mf", "gauss")
+        return kind if isinstance(kind, str) else repr(kind)  # e.g. mf: null -> 'None'
     return getattr(value, "mf", None)
 
 
@@ -245,12 +246,15 @@ class FuzzyVariable(_Model):
             if isinstance(s, GaussSet) and lo < hi and s.sigma < 1e-9 * (hi - lo):
                 problems.append((("sets", i, "sigma"), f"sigma {s.sigma:g} is too small for "
                                  f"the universe [{lo:g}, {hi:g}] (at least 1e-9 of its width)"))
-            if (self.period is not None and not isinstance(s, GaussSet)
-                    and s.points[-1] - s.points[0] > self.period):
-                # wrapped into one period around its peak, a wider set would be cut off
-                problems.append((("sets", i, "points"), f"the set spans "
-                                 f"{s.points[-1] - s.points[0]:g}, more than the period "
-                                 f"{self.period:g}"))
+            if self.period is not None and not isinstance(s, GaussSet):
+                # x is wrapped into the period centred on the peak: a ramp reaching farther
+                # than half a period from it would be cut off
+                peak = (s.points[1] + s.points[-2]) / 2.0
+                reach = max(peak - s.points[0], s.points[-1] - peak)
+                if reach > self.period / 2.0:
+                    problems.append((("sets", i, "points"), f"the set reaches {reach:g} from "
+                                     f"its peak {peak:g}, more than half the period "
+                                     f"{self.period:g}"))
             for label in (s.name, *s.aliases):
                 if label in seen:
                     problems.append(

@@ -321,6 +321,14 @@ def test_progress_bar_only_on_a_terminal_and_only_for_long_runs() -> None:
     assert not bar.shown  # removed on exit
     assert "demo" in buf.getvalue()
 
+    # the label is a scenario name: text, not markup (a '[/x]' in it used to crash the bar)
+    buf = io.StringIO()
+    with StepProgress(Console(file=buf, force_terminal=True, width=80), "lab [/x]",
+                      after=0) as bar:
+        for step in range(20):
+            bar(step, 1000)
+    assert "lab [/x]" in buf.getvalue()
+
     quiet = io.StringIO()
     with StepProgress(Console(file=quiet, force_terminal=False), "demo", after=0) as bar:
         for step in range(500):

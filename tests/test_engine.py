@@ -328,3 +328,19 @@ def test_overflowing_metric_is_a_simulation_error():
                planner={"xi": 1e-300, "k_v": 0}, sim={"max_steps": 5})
     with pytest.raises(SimulationError, match="path_length"):
         simulate(scn, "traditional")
+
+
+def test_a_planner_that_overrides_only_gains_moves_as_its_record_says():
+    """The hot path uses scalar fixed gains only where the class defining `gains` also
+    defines `fixed_gains`; a subclass changing `gains` alone is evaluated through it."""
+    from fuzzapf_cli.planners import ImprovedPlanner
+
+    class DoubleEta(ImprovedPlanner):
+        def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
+            return np.full_like(d, 2 * self.cfg.eta), np.full_like(d, self.cfg.k_v_rep)
+
+    scn = BUNDLED["fig4_goal_near_obstacle"]
+    rec = simulate(scn, DoubleEta(scn.planner)).record
+    assert rec.eta.max() == 2 * scn.planner.eta
+    np.testing.assert_allclose(rec.f_total, rec.f_att + rec.f_rep.sum(axis=1), rtol=1e-10,
+                               atol=1e-9)

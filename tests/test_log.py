@@ -548,3 +548,20 @@ def test_another_tools_summary_is_not_taken_for_ours(tmp_path: Path) -> None:
 def test_read_log_names_a_foreign_format(tmp_path: Path) -> None:
     with pytest.raises(LogError, match="says format 'x'"):
         read_log(_foreign_log(tmp_path / "a.mcap", "x", b"{}"))
+
+
+def test_inspect_ignores_other_tools_summaries(tmp_path: Path) -> None:
+    """Without our metadata record /summary is not read (it may be binary); with it, metric
+    values of the wrong type are dropped rather than crash the report."""
+    path = tmp_path / "bin.mcap"
+    with path.open("wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema(name="x.Summary", encoding="protobuf", data=b"\x00")
+        cid = w.register_channel(topic="/summary", message_encoding="protobuf", schema_id=sid)
+        w.add_message(cid, log_time=0, data=b"\x08\x96\x01", publish_time=0)
+        w.finish()
+    assert summarize_log(path)["metrics"] is None
+    odd = _foreign_log(tmp_path / "odd.mcap", "x", b'{"metrics": {"steps": "many", '
+                       b'"outcome": 3, "path_length": 2.5}}')
+    assert summarize_log(odd)["metrics"] == {"path_length": 2.5}

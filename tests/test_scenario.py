@@ -67,7 +67,16 @@ BAD = [
      "      inputs:\n        - {name: d, universe: [0, 2], sets: [{name: A, mean: 1, sigma: 1}]}"
      "\n        - name: theta\n          universe: [-3.2, 3.2]\n          period: 6.4\n"
      "          sets: [{name: W, mf: tri, points: [-40, 0, 40]}]\n      rules: [[NA]]\n", 11,
-     "planner.fuzzy.eta.inputs[1].sets[0].points", "more than the period"),
+     "planner.fuzzy.eta.inputs[1].sets[0].points", "more than half the period"),
+    ("periodic-set-lopsided", MINIMAL + "planner:\n  fuzzy:\n    eta:\n"
+     "      inputs:\n        - {name: d, universe: [0, 2], sets: [{name: A, mean: 1, sigma: 1}]}"
+     "\n        - name: theta\n          universe: [-3.2, 3.2]\n          period: 6.4\n"
+     "          sets: [{name: W, mf: tri, points: [-6, 0, 0.2]}]\n      rules: [[NA]]\n", 11,
+     "planner.fuzzy.eta.inputs[1].sets[0].points", "reaches 6 from its peak 0"),
+    ("mf-null", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
+     "        name: eta\n        universe: [1, 100]\n        sets:\n"
+     "          - {name: NA, mf: null, mean: 1, sigma: 5}\n", 10,
+     "planner.fuzzy.eta.output.sets[0].mf", "unknown kind 'None'"),
     ("new-sets-old-rules", MINIMAL + "planner:\n  fuzzy:\n    eta:\n      output:\n"
      "        name: eta\n        universe: [1, 100]\n        sets:\n"
      "          - {name: LOW, mean: 1, sigma: 14}\n", 6, "planner.fuzzy.eta",
