@@ -126,6 +126,8 @@ class BasePlanner:
 
     def __init__(self, cfg: PlannerConfig) -> None:
         self.cfg = cfg
+        cls = type(self)
+        self._gains_are_fixed = _defined_in(cls, "gains") is _defined_in(cls, "fixed_gains")
 
     def attraction(self, w: World) -> FloatArray:
         f = fields.attractive_force(w.x, w.goal, self.cfg.xi)
@@ -185,8 +187,7 @@ class BasePlanner:
         `fixed_gains` (the force laws broadcast them); otherwise `gains` of the fuzzy inputs,
         so a subclass that overrides only `gains` still moves the robot as its record says.
         """
-        cls = type(self)
-        if _defined_in(cls, "gains") is _defined_in(cls, "fixed_gains"):
+        if self._gains_are_fixed:
             return self.fixed_gains()
         h = reference_direction(w, self.cfg.theta_reference)
         return self.gains(*fuzzy_inputs(w, rho * self.cfg.length_unit, h))
