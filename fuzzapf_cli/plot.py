@@ -851,7 +851,13 @@ def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
     k = len(scn.obstacles)
     colours = _run_colours(runs)
     obstacle_colours = _obstacle_colours(runs)
-    frozen = _time_index(runs[0], at) if field else None
+    try:
+        frozen = _time_index(runs[0], at) if field else None
+    except PlotError as exc:
+        if len(runs) == 1:
+            raise
+        raise PlotError(f"{exc}; the field is drawn for the first log given, so give first a "
+                        "log that lasts until --at") from None
 
     view = _extent(runs, frozen)
     x0, x1, y0, y1 = view
@@ -1187,7 +1193,11 @@ def plot_runs(runs: list[PlotRun], out: Path, *, panels: Sequence[str] = PANELS,
     if suffix in ANIMATION_SUFFIXES:
         if field or at is not None:
             raise PlotError("--field / --at apply to still images (.png, .svg, .pdf), not to .gif")
+        if tuple(panels) != PANELS:
+            raise PlotError("--panels applies to still images (.png, .svg, .pdf), not to .gif")
         return animate_runs(runs, out, stride=stride)
+    if stride != 1:
+        raise PlotError("--stride applies to animations (.gif), not to still images")
     if suffix not in STILL_SUFFIXES:
         known = ", ".join(STILL_SUFFIXES + ANIMATION_SUFFIXES)
         raise PlotError(f"cannot tell the figure kind from {out.name!r}: use one of {known}")

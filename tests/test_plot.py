@@ -186,6 +186,11 @@ def test_gif_rejects_field_and_bad_stride(fig6: PlotRun, tmp_path: Path) -> None
         plot.plot_runs([fig6], tmp_path / "x.gif", field=True)
     with pytest.raises(PlotError, match="stride"):
         plot.plot_runs([fig6], tmp_path / "x.gif", stride=0)
+    # options of the other kind are refused, not silently ignored
+    with pytest.raises(PlotError, match="--panels applies to still images"):
+        plot.plot_runs([fig6], tmp_path / "x.gif", panels=("forces",))
+    with pytest.raises(PlotError, match="--stride applies to animations"):
+        plot.plot_runs([fig6], tmp_path / "x.png", stride=3)
 
 
 # --------------------------------------------------------------------------- fuzzy, compare
