@@ -602,11 +602,9 @@ def _compose(text: str, path: str) -> _Marked:
                             f"name; write \"{knode.value}\" if the text is meant"))
                         continue
                     if id(knode) in own and key in own_keys:
-                        m = knode.start_mark
-                        dups.append(
-                            Problem(path, m.line + 1, m.column + 1, _fmt_loc((*loc, key)),
-                                    f"duplicate key {key!r} (an earlier value would be ignored)")
-                        )
+                        dups.append(_problem_at(
+                            path, (*loc, key), knode,
+                            f"duplicate key {key!r} (an earlier value would be ignored)"))
                     if id(knode) in own:
                         own_keys.add(key)
                     keys[(*loc, key)] = knode.start_mark
