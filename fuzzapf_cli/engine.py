@@ -300,7 +300,8 @@ def simulate(
         v = v_new
         # Overlap between the two samples of this step (the sampled check misses it); only
         # possible when some gap is smaller than how far the bodies can move in the step.
-        if k and rho_min <= (math.hypot(v[0], v[1]) + obs_speed_max) * dt:
+        step_len = math.hypot(v[0], v[1]) * dt  # how far the robot moves in this step
+        if k and rho_min <= step_len + obs_speed_max * dt:
             rel, disp = x - obs, v * dt - obs_step
             gap, _ = swept_gap(rel, disp, reach_m)
             end = np.hypot(rel[:, 0] + disp[:, 0], rel[:, 1] + disp[:, 1]) - reach_m
@@ -311,7 +312,7 @@ def simulate(
                 swept = (j, t + first_contact(rel[j], disp[j], reach_m[j]) * dt)
         # The goal tolerance entered and left again within the step (a robot crossing the
         # goal at full speed): only possible when the goal is within a step's reach.
-        if dist <= tol_m + (math.hypot(v[0], v[1]) + goal_speed) * dt:
+        if dist <= tol_m + step_len + goal_speed * dt:
             rel_g, disp_g = x - goal, v * dt - vg_dt
             gap_g, _ = swept_gap(rel_g, disp_g, tol_m)
             end_g = math.hypot(rel_g[0] + disp_g[0], rel_g[1] + disp_g[1])
