@@ -21,29 +21,24 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from .registry import Registry
+
 FloatArray = NDArray[np.float64]
 #: how often one episode may engage an escape before it is stuck for good
 MAX_ENGAGEMENTS = 5
 
-_ESCAPES: dict[str, type[Escape]] = {}
-
-
-def register_escape(name: str) -> Callable[[type[Escape]], type[Escape]]:
-    def deco(cls: type[Escape]) -> type[Escape]:
-        cls.name = name
-        _ESCAPES[name] = cls
-        return cls
-
-    return deco
+#: strategy name -> its Escape class; `@register_escape("name")` sets `cls.name`
+ESCAPES: Registry[type[Escape]] = Registry("escape strategy", attr="name")
+register_escape = ESCAPES.register
 
 
 def escape_names() -> tuple[str, ...]:
     """The registered strategies (not counting `none`, the paper's method)."""
-    return tuple(_ESCAPES)
+    return ESCAPES.names()
 
 
 def make_escape(name: str, seed: int, engagement: int) -> Escape:
-    return _ESCAPES[name](seed, engagement)
+    return ESCAPES[name](seed, engagement)
 
 
 def _unit(v: FloatArray) -> FloatArray:

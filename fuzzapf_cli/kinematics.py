@@ -1,10 +1,11 @@
 """Kinematic models of the robot: how the planner's resultant becomes the step's velocity.
 
 A model is added in one place: its configuration (a pydantic model tagged by `model`, the
-`robot.kinematics` entry of a scenario), its law (`Drive`, the state and limits over a
-leading episode axis) and its entry in `MODELS`. The engine asks the model in its velocity
-limits and kinematics phases; planners may read the model's state from `World.drive`
-(name, limits, heading, speed, turn rate), e.g. a (v, ω) window of a dynamic-window planner.
+`robot.kinematics` entry of a scenario) and its law (`Drive`, the state and limits over a
+leading episode axis) registered in `MODELS` (`@MODELS.register("name")`). The engine asks
+the model in its velocity limits and kinematics phases; planners may read the model's state
+from `World.drive` (name, limits, heading, speed, turn rate), e.g. a (v, ω) window of a
+dynamic-window planner.
 
 Models (docs/model.md, "Kinematics"):
 
@@ -26,6 +27,8 @@ from typing import Annotated, ClassVar, Literal, Union
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
+
+from .registry import Registry
 
 FloatArray = NDArray[np.float64]
 
@@ -158,17 +161,20 @@ class Drive:
         raise NotImplementedError
 
 
+#: model name -> its Drive class; a scenario's `robot.kinematics.model` picks one.
+MODELS: Registry[type[Drive]] = Registry("kinematic model", attr="name")
+
+
 def _column(num: FloatArray | float, den: FloatArray | float) -> FloatArray | float:
     """num / den per episode, shaped to scale the episodes' rows of an (E, 2) array."""
     q = num / den
     return q if isinstance(q, float) else q[:, None]
 
 
+@MODELS.register("point")
 class PointDrive(Drive):
     """The paper's point: along the resultant at the cruise speed; with `max_accel`, the
     change limited to max_accel·dt and the speed then capped at `max_speed`."""
-
-    name = "point"
 
     def __init__(self, inp: DriveInputs) -> None:
         speed, cap, accel, v0, window_s = inp.speed, inp.cap, inp.accel, inp.v0, inp.window_s
@@ -226,11 +232,10 @@ class PointDrive(Drive):
         return {"max_speed": self.max_speed, "max_accel": self.accel}
 
 
+@MODELS.register("diff_drive")
 class DiffDrive(Drive):
     """The unicycle: (v, ω) from `heading_control`, each rate-limited (`rate_limit`), then
     `unicycle_step`. State per episode: heading φ, forward speed v ≥ 0, turn rate ω."""
-
-    name = "diff_drive"
 
     def __init__(self, inp: DriveInputs) -> None:
         cfgs = [c for c in inp.cfgs if isinstance(c, DiffDriveConfig)]
@@ -294,7 +299,3 @@ class DiffDrive(Drive):
     def limits(self) -> dict[str, FloatArray | None]:
         return {"max_v": self.max_v, "max_omega": self.max_omega, "max_accel": self.max_accel,
                 "max_alpha": self.max_alpha}
-
-
-#: model name -> its Drive class; a scenario's `robot.kinematics.model` picks one.
-MODELS: dict[str, type[Drive]] = {"point": PointDrive, "diff_drive": DiffDrive}

@@ -57,9 +57,9 @@ def cautious(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[str]:
         f"[{registry.ENTRY_POINT_GROUP}]\ncautious = fuzzapf_demo_planner:CautiousPlanner\n",
         encoding="utf-8")
     monkeypatch.syspath_prepend(str(site))
-    monkeypatch.setattr(registry, "_plugins_loaded", False)
+    monkeypatch.setattr(registry.PLANNERS, "discovered", False)
     yield "cautious"
-    registry._REGISTRY.pop("cautious", None)
+    registry.PLANNERS.pop("cautious", None)
 
 
 def test_an_entry_point_planner_is_registered_lazily(cautious):

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..registry import Registry
+
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
@@ -106,15 +108,14 @@ class Defuzzifier:
     fn: Callable[[FloatArray, Grid], tuple[FloatArray, BoolArray]] | None
 
 
-DEFUZZIFIERS: dict[str, Defuzzifier] = {
-    d.name: d for d in (
-        Defuzzifier("centroid", "mamdani", centroid),
-        Defuzzifier("bisector", "mamdani", bisector),
-        Defuzzifier("mom", "mamdani", lambda a, g: _of_maximum(a, g, "mom")),
-        Defuzzifier("som", "mamdani", lambda a, g: _of_maximum(a, g, "som")),
-        Defuzzifier("lom", "mamdani", lambda a, g: _of_maximum(a, g, "lom")),
-        # Σ w_r z_r / Σ w_r and Σ w_r z_r over the rules (firing strength w_r, output z_r)
-        Defuzzifier("wtaver", "sugeno", None),
-        Defuzzifier("wtsum", "sugeno", None),
-    )
-}
+DEFUZZIFIERS: Registry[Defuzzifier] = Registry("defuzzification method")
+DEFUZZIFIERS.update({d.name: d for d in (
+    Defuzzifier("centroid", "mamdani", centroid),
+    Defuzzifier("bisector", "mamdani", bisector),
+    Defuzzifier("mom", "mamdani", lambda a, g: _of_maximum(a, g, "mom")),
+    Defuzzifier("som", "mamdani", lambda a, g: _of_maximum(a, g, "som")),
+    Defuzzifier("lom", "mamdani", lambda a, g: _of_maximum(a, g, "lom")),
+    # Σ w_r z_r / Σ w_r and Σ w_r z_r over the rules (firing strength w_r, output z_r)
+    Defuzzifier("wtaver", "sugeno", None),
+    Defuzzifier("wtsum", "sugeno", None),
+)})

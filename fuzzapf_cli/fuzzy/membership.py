@@ -20,6 +20,8 @@ from itertools import pairwise
 import numpy as np
 from numpy.typing import NDArray
 
+from ..registry import Registry
+
 FloatArray = NDArray[np.float64]
 
 
@@ -37,20 +39,15 @@ class Shape:
     sugeno: bool = False  #: a Sugeno output term, not a membership function
 
 
-SHAPES: dict[str, Shape] = {}
+SHAPES: Registry[Shape] = Registry("membership function")
 
 
 def register(shape: Shape) -> Shape:
-    SHAPES[shape.name] = shape
-    return shape
+    return SHAPES.add(shape.name, shape)
 
 
 def shape(name: str) -> Shape:
-    try:
-        return SHAPES[name]
-    except KeyError:
-        raise KeyError(f"unknown membership function {name!r}; known: "
-                       f"{', '.join(sorted(SHAPES))}") from None
+    return SHAPES[name]
 
 
 def _ordered(*names: str) -> Callable[[Sequence[float]], str | None]:

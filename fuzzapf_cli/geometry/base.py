@@ -24,11 +24,13 @@ this package with a registered subclass, the scenario schema's spelling, and its
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from ..registry import Registry
 
 FloatArray = NDArray[np.float64]
 
@@ -127,18 +129,9 @@ class Shape:
         raise NotImplementedError
 
 
-SHAPES: dict[str, type[Shape]] = {}
-
-
-def register_shape(kind: str) -> Callable[[type[Shape]], type[Shape]]:
-    """Class decorator: make a shape available under its scenario key `kind`."""
-
-    def deco(cls: type[Shape]) -> type[Shape]:
-        cls.kind = kind
-        SHAPES[kind] = cls
-        return cls
-
-    return deco
+#: scenario key -> Shape subclass; `@register_shape("kind")` sets `cls.kind`
+SHAPES: Registry[type[Shape]] = Registry("shape", attr="kind")
+register_shape = SHAPES.register
 
 
 class Mixed(Shape):

@@ -9,9 +9,9 @@ first time a name is asked for. The scenario schema (`planner.kind`, `expect:`),
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from importlib.metadata import entry_points
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, Any
+
+from ..registry import Registry
 
 if TYPE_CHECKING:
     from ..scenario import Planner as PlannerConfig
@@ -19,45 +19,25 @@ if TYPE_CHECKING:
 
 ENTRY_POINT_GROUP = "fuzzapf.planners"
 
-P = TypeVar("P", bound="type[Planner]")
 
-_REGISTRY: dict[str, type[Planner]] = {}
-_plugins_loaded = False
+def _planner_class(where: str, cls: Any) -> type[Planner]:
+    from .base import Planner
 
-
-def register(name: str) -> Callable[[P], P]:
-    """Class decorator: make a planner available by name (`--planner NAME`, `planner.kind`)."""
-
-    def deco(cls: P) -> P:
-        cls.name = name
-        _REGISTRY[name] = cls
-        return cls
-
-    return deco
+    if not (isinstance(cls, type) and issubclass(cls, Planner)):
+        raise TypeError(f"{where} is not a fuzzapf_cli.planners.Planner subclass")
+    return cls
 
 
-def _load_plugins() -> None:
-    """Register the planners other packages declare in the `fuzzapf.planners` group."""
-    global _plugins_loaded
-    if _plugins_loaded:
-        return
-    _plugins_loaded = True
-    from . import base
-
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        if ep.name in _REGISTRY:
-            continue
-        cls = ep.load()
-        if not (isinstance(cls, type) and issubclass(cls, base.Planner)):
-            raise TypeError(f"entry point {ep.name} = {ep.value} ({ENTRY_POINT_GROUP}) is not "
-                            "a fuzzapf_cli.planners.Planner subclass")
-        register(ep.name)(cls)
+#: planner name -> class; `@register("name")` sets `cls.name`
+PLANNERS: Registry[type[Planner]] = Registry("planner", attr="name", group=ENTRY_POINT_GROUP,
+                                            check=_planner_class)
+#: class decorator: make a planner available by name (`--planner NAME`, `planner.kind`)
+register = PLANNERS.register
 
 
 def planner_names() -> tuple[str, ...]:
     """Every registered planner's name: the built-in ones first, then plugins."""
-    _load_plugins()
-    return tuple(_REGISTRY)
+    return PLANNERS.names()
 
 
 #: a planner name may carry an escape strategy: PLANNER+STRATEGY (`fuzzy+wall_follow`)
@@ -81,12 +61,7 @@ def split_variant(name: str) -> tuple[str, str | None]:
 def planner_class(name: str) -> type[Planner]:
     """The planner class registered as `name` (an escape variant: its planner's class);
     KeyError naming the known ones otherwise."""
-    name = name.partition(VARIANT)[0]
-    if name not in _REGISTRY:
-        _load_plugins()
-    if name not in _REGISTRY:
-        raise KeyError(f"unknown planner {name!r}; known: {', '.join(planner_names())}")
-    return _REGISTRY[name]
+    return PLANNERS[name.partition(VARIANT)[0]]
 
 
 def make_planner(cfg: PlannerConfig, kind: str | None = None) -> Planner:

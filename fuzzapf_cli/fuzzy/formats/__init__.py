@@ -22,6 +22,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from ...errors import FuzzapfError, fmt_loc
+from ...registry import Registry
 from ..membership import SHAPES
 from ..spec import FuzzySystem
 
@@ -49,12 +50,12 @@ class Format:
     dump: Callable[[FuzzySystem], tuple[str, list[str]]]
 
 
-FORMATS: dict[str, Format] = {}
+#: file suffix -> its format
+FORMATS: Registry[Format] = Registry("fuzzy-system file type")
 
 
 def register(fmt: Format) -> Format:
-    FORMATS[fmt.suffix] = fmt
-    return fmt
+    return FORMATS.add(fmt.suffix, fmt)
 
 
 def format_for(path: str | Path) -> Format:
