@@ -141,7 +141,7 @@ def main() -> None:
 
         f.write_text(textwrap.dedent(SWEEP.format(episodes=a.worlds, batch=500, count=10)))
         plan = Plan.load(f)
-        for label, mode in (("auto: fuzzy one by one", None), ("--engine lockstep", True)):
+        for label, mode in (("auto: fuzzy in lockstep too", None), ("--engine lockstep", True)):
             rate, steps, wall = sweep_rate(plan, d / "e2e.csv", workers=2, lockstep=mode)
             print(f"end to end ({label}): {a.worlds:,} worlds x 10 obstacles x "
                   f"{{traditional, fuzzy}}, 2 workers, in {wall:.1f} s ({steps:,} "

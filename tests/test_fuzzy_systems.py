@@ -500,15 +500,15 @@ def random_systems(draw: Any) -> dict[str, Any]:
 @given(random_systems(), st.integers(0, 2**31))
 def test_any_system_batches_equal_single_points_and_stay_in_range(data: dict[str, Any],
                                                                   seed: int) -> None:
-    """Batched evaluation (layer cake, row gathers, chunks) equals point-by-point evaluation
-    (dense aggregation); outputs lie in their universes; the centroid of every system agrees
+    """Batched evaluation equals point-by-point evaluation bit for bit (the same algorithm
+    whatever the batch); outputs lie in their universes; the centroid of every system agrees
     with the brute-force reference."""
     c = Controller(FuzzySystem.model_validate(data))
     rng = np.random.default_rng(seed)
     pts = rng.uniform(-6, 6, (len(data["inputs"]), 40))
     batch = np.asarray(c.evaluate(*pts)).reshape(40, -1)
     single = np.array([np.ravel(c.evaluate(*p)) for p in pts.T])
-    np.testing.assert_allclose(batch, single, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(batch, single)
     assert ((batch >= -5.0) & (batch <= 5.0)).all()
     if data["defuzzification"] == "centroid":
         for k in range(0, 40, 8):
@@ -517,3 +517,62 @@ def test_any_system_batches_equal_single_points_and_stay_in_range(data: dict[str
             for o, var in enumerate(data["outputs"]):
                 if not math.isnan(ref[var["name"]]):
                     assert abs(batch[k, o] - ref[var["name"]]) <= 0.02
+
+
+# --------------------------------------------------------------------------- batch invariance
+
+
+def _wide_sum_system() -> dict[str, Any]:
+    """Gaussian sets, ten rules on one output set, prod–sum centroid (the closed set-area
+    path) and more than eight terms per sum (where numpy's own sums change their order)."""
+    sets = [(f"g{i}", "gaussmf", [0.4, -2 + 0.4 * i]) for i in range(11)]
+    rules = [{"if": {"x": f"g{i}", "y": "lo" if i % 2 else "hi"}, "then": {"z": "a"}}
+             for i in range(10)] + [{"if": {"x": "g10"}, "then": {"z": "b"}}]
+    return {"inputs": [_var("x", -2.0, 2.0, sets),
+                       _var("y", 0.0, 1.0, [("lo", "trimf", [0, 0, 1]),
+                                            ("hi", "trimf", [0, 1, 1])])],
+            "output": _var("z", 0.0, 10.0, [("a", "gaussmf", [1.5, 3.0]),
+                                            ("b", "trapmf", [5, 6, 8, 9])]),
+            "rules": rules, "implication": "prod", "aggregation": "sum",
+            "defuzzification": "centroid", "resolution": 301}
+
+
+BATCH_SIZES = st.one_of(st.sampled_from([1, 2, 3, 4, 9, 4096, 4097]), st.integers(1, 600))
+
+
+def _assert_point_alone_equals_point_in_batch(c: Controller, point: np.ndarray, n: int,
+                                              seed: int, spread: float) -> None:
+    rng = np.random.default_rng(seed)
+    batch = rng.uniform(-spread, spread, (point.size, n))
+    at = int(rng.integers(n))
+    batch[:, at] = point
+    alone = np.asarray(c.evaluate(*point))
+    inside = np.asarray(c.evaluate(*batch))[at]
+    assert np.array_equal(alone, inside, equal_nan=True), (alone, inside, n, at)
+
+
+@settings(max_examples=60)
+@given(st.one_of(random_systems(), st.sampled_from([sugeno_system("wtaver"),
+                                                    sugeno_system("wtsum"),
+                                                    _wide_sum_system()])),
+       st.lists(st.floats(-6, 6), min_size=3, max_size=3), BATCH_SIZES,
+       st.integers(0, 2**31))
+def test_a_point_alone_and_inside_any_batch_give_the_same_bits(
+        data: dict[str, Any], point: list[float], n: int, seed: int) -> None:
+    """Batch invariance: a point's outputs do not depend on how many points are evaluated
+    with it, nor on which, nor where in the batch it is — bit for bit, for every path of the
+    engine (layer cake, dense aggregates, rule aggregates, Sugeno, chunks of 4096)."""
+    c = Controller(FuzzySystem.model_validate(data))
+    p = np.array(point[:len(data["inputs"])])
+    _assert_point_alone_equals_point_in_batch(c, p, n, seed, 6.0)
+
+
+@settings(max_examples=100)
+@given(st.sampled_from(["eta", "k_v_rep"]), st.floats(-1.5, 2.5), st.floats(-7.0, 7.0),
+       st.one_of(BATCH_SIZES, st.integers(4000, 9000)), st.integers(0, 2**31))
+def test_paper_controllers_are_batch_invariant(key: str, x: float, theta: float, n: int,
+                                               seed: int) -> None:
+    """The planners evaluate every obstacle of a step (of every episode, in lockstep) in one
+    call: each obstacle's η and K'_v are those of a call with that obstacle alone."""
+    c = PAPER[key]
+    _assert_point_alone_equals_point_in_batch(c, np.array([x, theta]), n, seed, 4.0)

@@ -120,9 +120,8 @@ def sweep_run(
     engine: Annotated[str, typer.Option(
         "--engine", metavar="auto|lockstep|episode",
         help="auto: a batch's episodes advance together for planners whose runs are then "
-        "exactly their own (fixed gains), on their own otherwise; lockstep: together for every "
-        "planner (fuzzy: equal to `run` only to rounding, amplified by the dynamics); "
-        "episode: each on its own, as `run`.")] = "auto",
+        "their own (batch-invariant: traditional, improved, fuzzy), on their own otherwise; "
+        "lockstep: together for every planner; episode: each on its own, as `run`.")] = "auto",
     as_json: JsonOpt = False,
 ) -> None:
     from ..report import SweepProgress

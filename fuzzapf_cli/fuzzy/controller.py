@@ -19,13 +19,13 @@ Batches run in chunks, so memory stays a few MB whatever the batch size.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .defuzzify import DEFUZZIFIERS, Grid
+from .defuzzify import DEFUZZIFIERS, Grid, area_moment
 from .layer_cake import LayerCake
 from .membership import Memberships
 from .operators import AGGREGATIONS, S_NORMS, T_NORMS
@@ -39,8 +39,6 @@ IntArray = NDArray[np.intp]
 _CHUNK = 4096
 #: Dense paths: at most this many aggregate samples (chunk × sets × N) at once, 2 MB of float64.
 _DENSE_SAMPLES = 1 << 18
-#: Below this many points the dense aggregation is faster than the layer-cake's fixed cost.
-_CAKE_MIN = 3
 
 
 def _memberships(var: FuzzyVariable) -> Memberships:
@@ -191,7 +189,7 @@ class _Output:
         f = fire if self.sel is None else fire[self.sel]
         if self.path == "max":
             return np.maximum.reduceat(f, self.starts, axis=0).T
-        return np.add.reduceat(f, self.starts, axis=0).T
+        return np.stack(_segment_sums(f, self.starts), axis=1)
 
     def value(self, fire: FloatArray, x: list[FloatArray], system: FuzzySystem) -> FloatArray:
         """Crisp values (k,) from the (rules, k) firing strengths."""
@@ -207,12 +205,13 @@ class _Output:
         s = self.strengths(fire)
         assert self.grid is not None
         if self.defuzz == "centroid":
-            if self.cake is not None and k >= _CAKE_MIN:
-                area, moment = self.cake.area_moment(np.ascontiguousarray(s))
+            if self.cake is not None:
+                area, moment = self.cake.area_moment(s)
             elif self.set_am is not None:
-                area, moment = (s @ self.set_am).T
+                area = _ordered_sum(s[:, j] * self.set_am[j, 0] for j in range(s.shape[1]))
+                moment = _ordered_sum(s[:, j] * self.set_am[j, 1] for j in range(s.shape[1]))
             else:
-                area, moment = (self._set_aggregate(s, system) @ self.grid.weights).T
+                area, moment = area_moment(self._set_aggregate(s, system), self.grid)
             if area.all():  # the usual case; NaN counts as true and propagates
                 return moment / area
             out = np.full(area.shape, self.fallback)
@@ -229,28 +228,34 @@ class _Output:
     def _set_aggregate(self, s: FloatArray, system: FuzzySystem) -> FloatArray:
         """(k, N) aggregate from per-set strengths (max or sum aggregation)."""
         if self.path == "sum_prod":
-            # an explicit sum, not a matmul: the same rounding for any batch size (BLAS picks
-            # different kernels), so ties in mom/som/lom and the bisector do not depend on it
-            return (s[:, :, None] * self.mu_used).sum(axis=1)
+            # an explicit sum in set order, not a matmul: the same rounding for any batch size
+            # (BLAS picks different kernels), so no point's value depends on its batch
+            return _ordered_sum(s[:, j, None] * self.mu_used[j] for j in range(s.shape[1]))
         imp = T_NORMS[system.implication].fn
         return imp(s[:, :, None], self.mu_used).max(axis=1)
 
     def _rules_aggregate(self, f: FloatArray, system: FuzzySystem) -> FloatArray:
         """(k, N) aggregate over every rule (sum with min implication, probor)."""
         imp = T_NORMS[system.implication].fn(f[:, :, None], self.mu_rule)  # (k, r, N)
+        rules = range(imp.shape[1])
         if system.aggregation == "sum":
-            return imp.sum(axis=1)
-        # probor over rules: 1 − Π(1 − μ_r)
-        return 1.0 - np.prod(1.0 - imp, axis=1)
+            return _ordered_sum(imp[:, r] for r in rules)
+        # probor over rules: 1 − Π(1 − μ_r), the product in rule order
+        keep = 1.0 - imp[:, 0]
+        for r in rules[1:]:
+            keep = keep * (1.0 - imp[:, r])
+        return 1.0 - keep
 
     def _sugeno(self, fire: FloatArray, x: list[FloatArray]) -> FloatArray:
-        w = np.add.reduceat(fire if self.sel is None else fire[self.sel], self.starts,
-                            axis=0).T
-        z = np.broadcast_to(self.const, w.shape)
-        if self.coef is not None:
-            z = np.stack(x, axis=1) @ self.coef.T + self.const
-        num = (w * z).sum(axis=1)
-        den = w.sum(axis=1)
+        w = _segment_sums(fire if self.sel is None else fire[self.sel], self.starts)
+        if self.coef is None:
+            z = [np.full(w[0].shape, c) for c in self.const]
+        else:  # Σ_i a_i x_i + c per term, in input order (not a matmul: see _ordered_sum)
+            coef = self.coef
+            z = [_ordered_sum(x[i] * coef[j, i] for i in range(coef.shape[1])) + self.const[j]
+                 for j in range(coef.shape[0])]
+        num = _ordered_sum(wj * zj for wj, zj in zip(w, z, strict=True))
+        den = _ordered_sum(w)
         if self.defuzz == "wtaver":
             with np.errstate(invalid="ignore", divide="ignore"):
                 out = num / den
@@ -387,52 +392,29 @@ class Controller:
             return None
         mfs, cols, norm = self._mf, g.cols, g.norm
         sel, starts, cake, mu_used = o.sel, o.starts, o.cake, o.mu_used
-        weights, fallback = o.grid.weights, o.fallback  # type: ignore[union-attr]
+        grid, fallback = o.grid, o.fallback
+        assert grid is not None
         reduceat, minimum, divide = np.maximum.reduceat, np.minimum, np.divide
 
-        def centroid(area: FloatArray, moment: FloatArray) -> FloatArray:
+        def centroid(fire: FloatArray) -> FloatArray:
+            """Crisp values from the (rules, k) firing strengths. The same algorithm for any
+            k (the strengths are exact whatever the layout: max and min only select)."""
+            s = reduceat(fire if sel is None else fire[sel], starts, axis=0)  # (u, k)
+            if cake is not None:
+                area, moment = cake.area_moment_rows(list(s))
+            else:
+                area, moment = area_moment(minimum(s.T[:, :, None], mu_used).max(axis=1), grid)
             if area.all():  # the usual case; NaN counts as true and propagates
                 return moment / area
             out = np.full(area.shape, fallback)
             divide(moment, area, out=out, where=area != 0.0)
             return out
 
-        def few(fire: FloatArray) -> FloatArray:
-            """(k, rules) strengths of a few points: dense centroid (its fixed cost is low)."""
-            s = reduceat(fire if sel is None else fire[:, sel], starts, axis=1)
-            area, moment = (minimum(s[:, :, None], mu_used).max(axis=1) @ weights).T
-            return centroid(area, moment)
-
-        def many(fire: FloatArray) -> FloatArray:
-            """(rules, k) strengths of a batch: layer-cake centroid."""
-            s = reduceat(fire if sel is None else fire[sel], starts, axis=0).T
-            if cake is not None:
-                area, moment = cake.area_moment(np.ascontiguousarray(s))
-            else:
-                area, moment = (minimum(s[:, :, None], mu_used).max(axis=1) @ weights).T
-            return centroid(area, moment)
-
-        if len(mfs) == 2:
-            (m0, m1), (c0, c1) = mfs, cols
-
-            def run(flat: list[FloatArray]) -> FloatArray:
-                a, b = m0(flat[0]), m1(flat[1])
-                if a.shape[0] < _CAKE_MIN:
-                    return few(norm(a[:, c0], b[:, c1]))
-                return many(norm(_rows(a)[c0], _rows(b)[c1]))
-            return run
-
         def run(flat: list[FloatArray]) -> FloatArray:
-            mus = [mf(x) for mf, x in zip(mfs, flat, strict=True)]
-            if mus[0].shape[0] < _CAKE_MIN:
-                fire = mus[0][:, cols[0]]
-                for m, col in zip(mus[1:], cols[1:], strict=True):
-                    fire = norm(fire, m[:, col])
-                return few(fire)
-            fire = _rows(mus[0])[cols[0]]
-            for m, col in zip(mus[1:], cols[1:], strict=True):
-                fire = norm(fire, _rows(m)[col])
-            return many(fire)
+            fire = _rows(mfs[0](flat[0]))[cols[0]]
+            for mf, x, col in zip(mfs[1:], flat[1:], cols[1:], strict=True):
+                fire = norm(fire, _rows(mf(x))[col])
+            return centroid(fire)
         return run
 
     def _fire(self, flat: list[FloatArray]) -> FloatArray:
@@ -569,3 +551,21 @@ def _freeze(ctl: Controller) -> None:
                     elif isinstance(v, _Output | _Group | LayerCake):
                         walk(v)
     walk(ctl)
+
+
+def _ordered_sum(parts: Iterable[FloatArray]) -> FloatArray:
+    """Σ parts, left to right. Sums over a small axis (sets, rules, inputs) are written out:
+    numpy's sum along an axis switches between pairwise and sequential order with the memory
+    layout (e.g. a single point), and a matmul's BLAS kernel with the shape, so either could
+    make a point's value depend on how many points are evaluated with it."""
+    it = iter(parts)
+    total = next(it)
+    for p in it:
+        total = total + p
+    return total
+
+
+def _segment_sums(f: FloatArray, starts: IntArray) -> list[FloatArray]:
+    """Per segment [starts[i], starts[i + 1]) of the rows of f, their sum in row order."""
+    ends = [*starts[1:].tolist(), f.shape[0]]
+    return [_ordered_sum(f[a:b]) for a, b in zip(starts.tolist(), ends, strict=True)]

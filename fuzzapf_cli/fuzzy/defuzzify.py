@@ -27,7 +27,7 @@ BoolArray = NDArray[np.bool_]
 class Grid:
     """The sampled output universe and the trapezoidal area/moment weights over it."""
 
-    __slots__ = ("h", "weights", "y")
+    __slots__ = ("h", "w_area", "w_moment", "weights", "y")
 
     def __init__(self, lo: float, hi: float, n: int) -> None:
         y = np.linspace(lo, hi, n)
@@ -43,12 +43,21 @@ class Grid:
         w_moment[:-1] += h * (2.0 * y[:-1] + y[1:]) / 6.0
         w_moment[1:] += h * (y[:-1] + 2.0 * y[1:]) / 6.0
         self.weights = np.stack([w_area, w_moment], axis=1)  # (N, 2)
-        for a in (self.y, self.h, self.weights):
+        self.w_area, self.w_moment = w_area, w_moment
+        for a in (self.y, self.h, self.weights, w_area, w_moment):
             a.setflags(write=False)
 
 
+def area_moment(agg: FloatArray, grid: Grid) -> tuple[FloatArray, FloatArray]:
+    """∫A and ∫yA of the piecewise-linear (k, N) aggregate, row by row: numpy's pairwise sum
+    along each contiguous row rounds the same whatever k is (a matmul does not: BLAS picks
+    its kernel by the matrix shape), so a point's value does not depend on its batch."""
+    agg = np.ascontiguousarray(agg)
+    return (agg * grid.w_area).sum(axis=1), (agg * grid.w_moment).sum(axis=1)
+
+
 def centroid(agg: FloatArray, grid: Grid) -> tuple[FloatArray, BoolArray]:
-    area, moment = (agg @ grid.weights).T
+    area, moment = area_moment(agg, grid)
     return _ratio(moment, area)
 
 

@@ -3,6 +3,10 @@
 For Mamdani inference with min implication and max aggregation, the area and moment of the
 sampled aggregate are read from tables built once per output variable, in O(u log N) per point
 instead of O(u·N) (u used output sets, N samples). Equal to the direct sums up to rounding.
+
+Every step is elementwise over points (a sorting network of minimum/maximum, one lookup per
+query, sums in a fixed order), so a point's result does not depend on which other points are
+evaluated with it, bit for bit (`Controller` relies on it: docs/model.md, "Batch invariance").
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
 
 
 class LayerCake:
@@ -27,13 +32,14 @@ class LayerCake:
     0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
     """
 
-    __slots__ = ("_bits", "_hi_lo", "_keys", "_masks_of", "_sign", "_tab")
+    __slots__ = ("_keys", "_network", "_tab", "_u")
 
     #: Table budget (envelopes × samples); beyond it the dense aggregation is used.
     MAX_ENTRIES = 1 << 19
 
     def __init__(self, mu: FloatArray, weights: FloatArray) -> None:
         u, n = mu.shape
+        self._u = u
         masks = np.arange(1, 1 << u)
         member = ((masks[:, None] >> np.arange(u)) & 1).astype(bool)  # (M, u)
         env = np.max(np.where(member[:, :, None], mu[None], 0.0), axis=1)  # (M, N), μ >= 0
@@ -52,12 +58,8 @@ class LayerCake:
         self._tab = np.concatenate([np.zeros((1, 4)), tab])  # a dummy row: mask m >= 1
         # one sorted key array for all envelopes: 2·mask + g keeps segments apart (0 <= g <= 1)
         self._keys = (2.0 * masks[:, None] + g).ravel()
-        self._bits = np.left_shift(1, np.arange(u))
-        # queries: the upper ends w_(j) with S_j (j = 1..u), then the lower ends w_(j+1) with
-        # S_j (j = 1..u−1; H(0) = 0 for j = u is dropped), with signs + and −
-        self._hi_lo = np.concatenate([np.arange(u), np.arange(1, u)])
-        self._masks_of = np.concatenate([np.arange(u), np.arange(u - 1)])
-        self._sign = np.concatenate([np.ones(u), -np.ones(u - 1)])
+        # compare-exchange pairs of an insertion sorting network (descending)
+        self._network = tuple((j - 1, j) for i in range(1, u) for j in range(i, 0, -1))
 
     @classmethod
     def build(cls, mu: FloatArray, weights: FloatArray) -> LayerCake | None:
@@ -68,9 +70,35 @@ class LayerCake:
 
     def area_moment(self, w: FloatArray) -> FloatArray:
         """(2, k) area and moment for (k, u) set strengths w in [0, 1]."""
-        order = np.argsort(w, axis=1)[:, ::-1]
-        c = np.sort(w, axis=1)[:, ::-1][:, self._hi_lo]  # descending strengths as queried
-        m = np.bitwise_or.accumulate(self._bits[order], axis=1)[:, self._masks_of]
-        t = self._tab[np.searchsorted(self._keys, 2.0 * m + c) + m]  # (k, 2u − 1, 4)
-        h = t[..., :2] + c[..., None] * t[..., 2:]
-        return (self._sign @ h).T
+        return self.area_moment_rows([w[:, s] for s in range(self._u)])
+
+    def area_moment_rows(self, rows: list[FloatArray]) -> FloatArray:
+        """(2, k) area and moment for the strengths of the u sets, one (k,) array per set."""
+        u = self._u
+        vals = [np.ascontiguousarray(r, dtype=np.float64) for r in rows]
+        k = vals[0].shape[0]
+        bits = [np.full(k, 1 << s, dtype=np.intp) for s in range(u)]
+        for a, b in self._network:  # after it, vals[0] >= vals[1] >= ... (NaN: all NaN)
+            va, vb = vals[a], vals[b]
+            swap = va < vb
+            vals[a], vals[b] = np.maximum(va, vb), np.minimum(va, vb)
+            ba, bb = bits[a], bits[b]
+            bits[a], bits[b] = np.where(swap, bb, ba), np.where(swap, ba, bb)
+        masks = [bits[0]]
+        for s in range(1, u):
+            masks.append(masks[-1] | bits[s])
+        # queries: S_j at its upper end w_(j) (j = 1..u) and at its lower end w_(j+1)
+        # (j = 1..u−1; H(0) = 0 for j = u)
+        c = np.empty((2 * u - 1, k))
+        m = np.empty((2 * u - 1, k), dtype=np.intp)
+        c[:u], m[:u] = vals, masks
+        if u > 1:
+            c[u:], m[u:] = vals[1:], masks[:-1]
+        t = self._tab[np.searchsorted(self._keys, (2.0 * m + c).ravel()) + m.ravel()]
+        h = (t[:, :2] + c.reshape(-1, 1) * t[:, 2:]).reshape(2 * u - 1, k, 2)
+        total = h[0] - h[u] if u > 1 else h[0]
+        for j in range(1, u - 1):  # layer j: H_j(w_(j)) − H_j(w_(j+1)), in order
+            total = total + (h[j] - h[u + j])
+        if u > 1:
+            total = total + h[u - 1]
+        return total.T

@@ -29,15 +29,21 @@ class FuzzyPlanner(ImprovedPlanner):
         ctl: dict[str, Controller] = shared_controllers(cfg.fuzzy)
         self.eta_ctl, self.k_v_ctl = ctl["eta"], ctl["k_v_rep"]
 
+    @property
+    def batch_invariant(self) -> bool:
+        """Yes: a controller evaluates each point with the same algorithm whatever else is in
+        the call, bit for bit (docs/model.md, "Batch invariance"), and the rest of the step
+        is the improved planner's elementwise numpy."""
+        return True
+
     def gains(self, d, theta, dv):  # type: ignore[no-untyped-def]
         return self.eta_ctl.evaluate(d, theta), self.k_v_ctl.evaluate(dv, theta)
 
     def active_gains(self, w, rho, active):  # type: ignore[no-untyped-def]
         """Gains only where `active`; 0 elsewhere, where every repulsive term is 0 whatever
         the gain. η only inside ρ0 (the distance laws vanish beyond it even when the velocity
-        term of eq (10) makes every obstacle active). Where computed they equal `gains` to
-        rounding: the controller picks its centroid algorithm by batch size, and the two
-        agree to about 1e-12."""
+        term of eq (10) makes every obstacle active). Where computed they equal `gains` bit
+        for bit (a controller's output for a point does not depend on its batch)."""
         h = reference_direction(w, self.cfg.theta_reference)
         d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
         eta, k_v = np.zeros_like(d), np.zeros_like(d)
