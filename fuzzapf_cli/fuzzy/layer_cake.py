@@ -11,6 +11,9 @@ evaluated with it, bit for bit (`Controller` relies on it: docs/model.md, "Batch
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_left
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -32,7 +35,12 @@ class LayerCake:
     0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
     """
 
-    __slots__ = ("_keys", "_network", "_tab", "_u")
+    __slots__ = ("_key_list", "_keys", "_network", "_tab", "_tab_list", "_u")
+
+    #: Up to this many points are evaluated one by one in Python floats (a few numpy calls
+    #: cost more than the arithmetic); the same IEEE operations in the same order, so the
+    #: same bits as the vectorised path.
+    SCALAR_MAX = 4
 
     #: Table budget (envelopes × samples); beyond it the dense aggregation is used.
     MAX_ENTRIES = 1 << 19
@@ -58,6 +66,9 @@ class LayerCake:
         self._tab = np.concatenate([np.zeros((1, 4)), tab])  # a dummy row: mask m >= 1
         # one sorted key array for all envelopes: 2·mask + g keeps segments apart (0 <= g <= 1)
         self._keys = (2.0 * masks[:, None] + g).ravel()
+        self._key_list: list[float] = self._keys.tolist()
+        self._tab_list: list[tuple[float, float, float, float]] = [
+            tuple(r) for r in self._tab.tolist()]
         # compare-exchange pairs of an insertion sorting network (descending)
         self._network = tuple((j - 1, j) for i in range(1, u) for j in range(i, 0, -1))
 
@@ -77,6 +88,10 @@ class LayerCake:
         u = self._u
         vals = [np.ascontiguousarray(r, dtype=np.float64) for r in rows]
         k = vals[0].shape[0]
+        if k <= self.SCALAR_MAX:
+            cols = [v.tolist() for v in vals]
+            return np.array([self._point([col[i] for col in cols]) for i in range(k)],
+                            dtype=np.float64).reshape(k, 2).T
         bits = [np.full(k, 1 << s, dtype=np.intp) for s in range(u)]
         for a, b in self._network:  # after it, vals[0] >= vals[1] >= ... (NaN: all NaN)
             va, vb = vals[a], vals[b]
@@ -102,3 +117,32 @@ class LayerCake:
         if u > 1:
             total = total + h[u - 1]
         return total.T
+
+    def _point(self, w: list[float]) -> tuple[float, float]:
+        """`area_moment_rows` for one point in Python floats: the same lookups and the same
+        operations in the same order (IEEE double either way), hence the same bits."""
+        u = self._u
+        if any(x != x for x in w):  # NaN: the network would make every strength NaN
+            return math.nan, math.nan
+        idx = sorted(range(u), key=w.__getitem__, reverse=True)
+        vals = [w[s] for s in idx]
+        masks = []
+        m = 0
+        for s in idx:
+            m |= 1 << s
+            masks.append(m)
+        keys, tab = self._key_list, self._tab_list
+
+        def h(mask: int, c: float) -> tuple[float, float]:
+            qa, qm, ra, rm = tab[bisect_left(keys, 2.0 * mask + c) + mask]
+            return qa + c * ra, qm + c * rm
+
+        if u == 1:
+            return h(masks[0], vals[0])
+        hi, lo = h(masks[0], vals[0]), h(masks[0], vals[1])
+        area, moment = hi[0] - lo[0], hi[1] - lo[1]
+        for j in range(1, u - 1):
+            hi, lo = h(masks[j], vals[j]), h(masks[j], vals[j + 1])
+            area, moment = area + (hi[0] - lo[0]), moment + (hi[1] - lo[1])
+        top = h(masks[u - 1], vals[u - 1])
+        return area + top[0], moment + top[1]
