@@ -6,7 +6,7 @@ numpy (no records, no detectors). Goals at 10 obstacles: traditional >= 0.5x the
 beside discs: a polygon of 8 vertices costs no more than 2 discs, a 384 × 384 map no more
 than 10 discs, and loading (distance field of) a 2000 × 2000 map takes at most 1 s.
 
-    python benchmarks/engine_bench.py [--steps 2000] [--base REF]
+    python benchmarks/engine_bench.py [--steps 2000] [--base REF] [--shapes-only]
 
 `--base REF` also measures the package as it is at git revision REF (extracted with
 `git archive` into a temporary directory and imported beside this one as `fuzzapf_cli_base`)
@@ -225,16 +225,20 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--base", metavar="REF", help="also measure the package at git REF")
+    ap.add_argument("--shapes-only", action="store_true",
+                    help="only the walls/polygons/maps section")
     args = ap.parse_args()
     steps = args.steps
     now = load("fuzzapf_cli")
     with tempfile.TemporaryDirectory() as tmp:
         base = base_package(args.base, tmp) if args.base else None
         table = Table(now, base)
-        report(table, steps)
-        shapes_report(now, steps)
-        robots_report(now, steps)
-    if base is not None:
+        if not args.shapes_only:
+            report(table, steps)
+        shapes_report(now, steps, base)
+        if not args.shapes_only:
+            robots_report(now, steps)
+    if base is not None and table.worst[1]:
         ratio, label = table.worst
         print(f"speed now/base: worst {ratio:.2f} ({label}); above 1 is faster")
 
@@ -360,22 +364,33 @@ def map_load_seconds(pkg: SimpleNamespace, size: int = 2000) -> float:
     return best
 
 
-def shapes_report(pkg: SimpleNamespace, steps: int) -> None:
-    """Walls, polygons and maps beside discs (this package only): steps/s with every body
-    acting at every step."""
+def shapes_report(pkg: SimpleNamespace, steps: int, base: SimpleNamespace | None = None) -> None:
+    """Walls, polygons and maps beside discs: steps/s with every body acting at every step;
+    with a `base` package that has shapes, its figures too, each scene measured base then
+    now, best of 3 alternating (a busy spell slows both alike)."""
     if not hasattr(pkg.geometry, "Polygon"):
         return
+    if base is not None and not hasattr(base.geometry, "Polygon"):
+        base = None
     print("shapes, every body inside its influence at every step, steps/s (us/step):")
-    print(f"{'planner':>12} {'10 discs':>20} {'20 discs':>20} {'10 octagons':>20} "
+    print(f"{'planner':>12} {'':>4} {'10 discs':>20} {'20 discs':>20} {'10 octagons':>20} "
           f"{'384x384 map':>20}  10 oct/20 discs  map/10 discs (step-time ratios)")
+    pkgs = {"now": pkg} if base is None else {"base": base, "now": pkg}
+    scenes = {name: (scenario(p, 10, steps, True), scenario(p, 20, steps, True),
+                     polygon_scene(p, 10, steps), map_scene(p, steps))
+              for name, p in pkgs.items()}
     for planner in ("traditional", "improved", "fuzzy"):
-        d10 = run_rate(pkg, scenario(pkg, 10, steps, True), planner, 3)
-        d20 = run_rate(pkg, scenario(pkg, 20, steps, True), planner, 3)
-        p10 = run_rate(pkg, polygon_scene(pkg, 10, steps), planner, 3)
-        mp = run_rate(pkg, map_scene(pkg, steps), planner, 3)
-        cells = [f"{r:>10,.0f} ({1e6 / r:6.1f})" for r in (d10, d20, p10, mp)]
-        print(f"{planner:>12} {cells[0]:>20} {cells[1]:>20} {cells[2]:>20} {cells[3]:>20}"
-              f"  {d20 / p10:15.2f}  {d10 / mp:12.2f}")
+        best = {name: [0.0] * 4 for name in pkgs}
+        for _ in range(3):
+            for name, p in pkgs.items():
+                for n, scn in enumerate(scenes[name]):
+                    best[name][n] = max(best[name][n], run_rate(p, scn, planner, 1))
+        for name in pkgs:
+            d10, d20, p10, mp = best[name]
+            cells = [f"{r:>10,.0f} ({1e6 / r:6.1f})" for r in (d10, d20, p10, mp)]
+            print(f"{planner:>12} {name if base is not None else '':>4} {cells[0]:>20} "
+                  f"{cells[1]:>20} {cells[2]:>20} {cells[3]:>20}  {d20 / p10:15.2f}  "
+                  f"{d10 / mp:12.2f}")
     print("goals: a polygon costs <= 2 discs (10 oct/20 discs <= 1), a map <= 10 discs "
           "(map/10 discs <= 1)")
     print(f"map loading (2000 x 2000 PGM, read + distance field), best of 3: "

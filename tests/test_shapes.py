@@ -163,3 +163,98 @@ def test_grid_distance_yaw_and_inflate() -> None:
 def test_empty_grid_is_infinitely_far() -> None:
     sdf = gg.signed_distance(np.zeros((3, 3), dtype=bool), 1.0)
     assert np.isinf(sdf).all()
+
+
+# ------------------------------------------------------- fast paths equal the reference
+
+
+def _bits(a: np.ndarray) -> bytes:
+    """An array's exact content (shape and bits, the sign of zero included)."""
+    return repr(a.shape).encode() + np.ascontiguousarray(a).tobytes()
+
+
+outline = st.lists(st.tuples(st.integers(-6, 6), st.integers(-6, 6)), min_size=2, max_size=8)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(outline, st.booleans()), min_size=1, max_size=4),
+       st.lists(st.tuples(st.floats(-8, 8), st.floats(-8, 8)), min_size=1, max_size=4),
+       st.sampled_from([1, 0.5, 0.25]), st.booleans())
+def test_polygon_fast_path_is_bit_for_bit_the_reference(shapes, points, step, batch) -> None:
+    """Polygon.clearance/gradient/bearing (one batched pass over prepared edges, the inside
+    test only where a point can be inside) give exactly the bits of the reference
+    functions nearest/inside/signed_distance, on grid points (vertices, edges, ties) and
+    off them, for one robot and for a leading batch of episodes."""
+    vs = [np.array(v, dtype=float) * step for v, _ in shapes]
+    closed = [c and len(v) >= 3 for (_, c), v in zip(shapes, vs, strict=True)]
+    a, b = gp.edges_of(vs, closed)
+    k = len(vs)
+    rel = np.array([points[i % len(points)] for i in range(k)], dtype=float)
+    rel = np.round(rel / step) * step if step == 1 else rel
+    if batch:  # episodes along a leading axis, each its own edges
+        rel = np.stack([rel, rel * 0.5, np.round(rel)])
+        a, b = np.stack([a, a * 0.5, a]), np.stack([b, b * 0.5, b])
+    shape = gp.Polygon(a, b, closed, vs)
+    rho, part = shape.clearance(rel, 0.25)
+    want_rho, want_n = gp.signed_distance(rel, a, b, np.array(closed), 0.25)
+    assert _bits(rho) == _bits(want_rho)
+    assert _bits(shape.gradient(rel, part)) == _bits(want_n)
+    _, q = gp.nearest(rel, a, b)
+    assert _bits(shape.bearing(rel.copy())) == _bits(q - rel)  # the memo's hit
+    shape._memo = None
+    assert _bits(shape.bearing(rel)) == _bits(q - rel)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.floats(-2, 12), st.floats(-2, 10), st.sampled_from([0.0, 0.7]),
+       st.sampled_from([None, 0.1, "batch"]))
+def test_map_one_point_path_is_bit_for_bit_the_vectorized_one(x, y, yaw, scale) -> None:
+    """The map's one-robot path (Python floats) gives the bits of grid_distance."""
+    occ = np.zeros((40, 50), dtype=np.int8)
+    occ[10:20, 15:30] = 100
+    occ[30:, 40] = -1
+    grid = gg.Grid.from_cells(occ, 0.2, (0.3, -0.4), yaw)
+    rel = np.array([[x, y]])
+    if scale == "batch":
+        grid, rel, f = grid.scaled(np.array([10.0])), rel[None] * 10.0, np.array([[10.0]])
+    elif scale is not None:
+        grid, rel, f = grid.scaled(np.array([0.1])).take_episodes(0), rel * 0.1, 0.1
+    else:
+        f = 1.0
+    rho, part = grid.clearance(rel, 0.05)
+    fdiv = f if np.ndim(f) == 0 else f[..., None]
+    want, n_hat = gg.grid_distance(rel / fdiv, grid.sdf, grid.origin, grid.resolution, yaw)
+    assert _bits(rho) == _bits(want * f - 0.05)
+    assert _bits(grid.gradient(rel, part)) == _bits(n_hat)
+    assert _bits(grid.bearing(rel)) == _bits(-n_hat)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["polygon", "map"]))
+def test_min_swept_gap_equals_the_full_minimum(seed, kind) -> None:
+    """min_swept_gap skips steps that cannot go below the sampled minimum: the same
+    number as min(below, swept_gap over every step)."""
+    from fuzzapf_cli.geometry import Polygon, min_swept_gap, stack
+
+    rng = np.random.default_rng(seed)
+    n = 200
+    if kind == "polygon":
+        shape = stack([Polygon.from_vertices(L_SHAPE, True),
+                       Polygon.from_vertices(SEGMENT, False)])
+        obs = np.zeros((n, 2, 2))
+    else:
+        occ = np.zeros((30, 30), dtype=np.int8)
+        occ[12:18, 5:25] = 100
+        shape = gg.Grid.from_cells(occ, 0.2, (0.0, 0.0))
+        obs = np.zeros((n, 1, 2))
+    walk = np.cumsum(rng.normal(0, 0.08, (n, 2)), axis=0) + rng.uniform(-1, 5, 2)
+    rel = walk[:, None, :] - obs
+    rho, _ = shape.clearance(rel, 0.1)
+    below = float(rho.min())
+    disp = np.diff(rel, axis=0)
+    full, _ = shape.swept_gap(rel[:-1], disp, 0.1)
+    got = min_swept_gap(shape, rel[:-1], disp, 0.1, rho[:-1], rho[1:], below)
+    if kind == "polygon":
+        assert got == min(below, float(full.min()))
+    else:  # the map's sampled sweep spaces its samples by the batch's longest step
+        assert got == pytest.approx(min(below, float(full.min())), abs=0.02 * 0.2)

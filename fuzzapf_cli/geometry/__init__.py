@@ -6,10 +6,19 @@
 
 from __future__ import annotations
 
-from .base import SHAPES, FloatArray, Mixed, Shape, register_shape, stack, stack_episodes
+from .base import (
+           SHAPES,
+           FloatArray,
+           Mixed,
+           Shape,
+           min_swept_gap,
+           register_shape,
+           stack,
+           stack_episodes,
+)
 from .disc import Disc
 from .grid import Grid
 from .polygon import Polygon
 
 __all__ = ["SHAPES", "Disc", "FloatArray", "Grid", "Mixed", "Polygon", "Shape",
-           "register_shape", "stack", "stack_episodes"]
+           "min_swept_gap", "register_shape", "stack", "stack_episodes"]

@@ -46,6 +46,8 @@ class Shape:
     """The bodies of k obstacles of one kind; subclasses define the geometry."""
 
     kind: ClassVar[str] = ""
+    #: ρ changes by at most this times |Δrel| (the distance to a set: 1; `min_swept_gap`)
+    lipschitz: ClassVar[float] = 1.0
 
     def clearance(self, rel: FloatArray, inflate: ArrayLike = 0.0) -> tuple[FloatArray, Any]:
         """ρ (..., k) and whatever `gradient` needs to finish the job (shape-specific), so
@@ -140,6 +142,7 @@ class Mixed(Shape):
     def __init__(self, groups: Sequence[tuple[Shape, NDArray[np.intp]]], k: int) -> None:
         self.groups = list(groups)
         self.k = k
+        self.lipschitz = max(shape.lipschitz for shape, _ in self.groups)  # type: ignore[misc]
 
     def clearance(self, rel, inflate=0.0):  # type: ignore[no-untyped-def]
         rho, partials = np.empty(rel.shape[:-1]), []
@@ -218,6 +221,23 @@ class Mixed(Shape):
     def draw(self, ax, i, centre, influence, colour, *, alpha=1.0, zorder=2.0):  # type: ignore[no-untyped-def]
         shape, j = self._locate(i)
         shape.draw(ax, j, centre, influence, colour, alpha=alpha, zorder=zorder)
+
+
+def min_swept_gap(shape: Shape, rel: FloatArray, disp: FloatArray, inflate: ArrayLike,
+                  rho_start: FloatArray, rho_end: FloatArray, below: float) -> float:
+    """min(below, the smallest `shape.swept_gap` over steps (N, k)), computing the swept
+    gap only on the steps that can reach below `below`: along a step of length L, ρ ≥
+    (ρ_start + ρ_end − λL)/2 (λ = `Shape.lipschitz`), so a step whose bound clears `below`
+    by more than rounding cannot change the result. The same number as the full minimum
+    (for shapes whose swept gap of a step does not depend on the other steps)."""
+    length = np.hypot(disp[..., 0], disp[..., 1])
+    bound = 0.5 * (rho_start + rho_end - shape.lipschitz * length)
+    margin = 1e-9 * (1.0 + float(np.abs(rel).max(initial=0.0)) + abs(below))
+    rows = (bound <= below + margin).any(axis=-1)
+    if not rows.any():
+        return below
+    gap, _ = shape.swept_gap(rel[rows], disp[rows], inflate)
+    return min(below, float(gap.min()))
 
 
 def stack(shapes: Sequence[Shape]) -> Shape:

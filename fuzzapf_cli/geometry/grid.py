@@ -95,6 +95,48 @@ def grid_distance(points: FloatArray, sdf: FloatArray, origin: FloatArray, resol
     return rho - inflate, np.stack([gx, gy], axis=-1)
 
 
+def point_distance(x: float, y: float, sdf: FloatArray, origin: tuple[float, float],
+                   resolution: float, cs: tuple[float, float] | None
+                   ) -> tuple[float, float, float]:
+    """`grid_distance` at one point (x, y) in Python floats: ρ and the unit gradient, bit
+    for bit the same numbers (the same IEEE operations in the same order; np.hypot, as
+    math.hypot rounds differently), several times faster than numpy on one point. `cs`:
+    (cos, sin) of the grid's yaw as `grid_distance` computes them, or None for no yaw."""
+    px, py = x - origin[0], y - origin[1]
+    if cs is not None:
+        c, s = cs
+        px, py = c * px + s * py, -s * px + c * py
+    h, w = sdf.shape
+    u = px / resolution - 0.5
+    v = py / resolution - 0.5
+    # np.clip's rule (max with the lower bound, then min with the upper; NaN stays NaN)
+    if not u > 0.0 and u == u:
+        u = 0.0
+    if not u < w - 1.0 and u == u:
+        u = w - 1.0
+    if not v > 0.0 and v == v:
+        v = 0.0
+    if not v < h - 1.0 and v == v:
+        v = h - 1.0
+    i0 = min(int(u), max(w - 2, 0))
+    j0 = min(int(v), max(h - 2, 0))
+    fu, fv = u - i0, v - j0
+    i1, j1 = min(i0 + 1, w - 1), min(j0 + 1, h - 1)
+    d00, d10 = sdf.item(j0, i0), sdf.item(j0, i1)
+    d01, d11 = sdf.item(j1, i0), sdf.item(j1, i1)
+    a = d00 + fu * (d10 - d00)
+    b = d01 + fu * (d11 - d01)
+    rho = a + fv * (b - a)
+    gu = (1.0 - fv) * (d10 - d00) + fv * (d11 - d01)
+    gv = b - a
+    norm = float(np.hypot(gu, gv))
+    scale = 1.0 / (norm if norm > 0.0 else 1.0)
+    gx, gy = gu * scale, gv * scale
+    if cs is not None:
+        gx, gy = c * gx - s * gy, s * gx + c * gy
+    return rho, gx, gy
+
+
 #: swept checks sample the path at most this fraction of a cell apart
 SWEEP_SPACING = 0.25
 
@@ -106,13 +148,27 @@ class Grid(Shape):
     `resolution` in scenario units; `scale` (E,) or None: the force-law factor per episode
     (the field is kept once, the query scaled)."""
 
-    __slots__ = ("cells", "origin", "resolution", "scale", "sdf", "yaw")
+    # the bilinear interpolant's slope along each axis is at most 1 (neighbouring centres of
+    # the distance field differ by at most a cell), so |∇ρ| ≤ √2 < 1.5
+    lipschitz = 1.5
+
+    __slots__ = ("_cs", "_memo", "_one", "_origin", "cells", "origin", "resolution", "scale", "sdf",
+                 "yaw")
 
     def __init__(self, sdf: FloatArray, origin: ArrayLike, resolution: float, yaw: float,
                  cells: NDArray[np.int8], scale: FloatArray | None = None) -> None:
         self.sdf, self.resolution, self.yaw, self.cells = sdf, resolution, yaw, cells
         self.origin = np.asarray(origin, dtype=np.float64)
         self.scale = scale
+        # for one point in Python floats: the origin, (cos, sin) of the yaw as numpy has them
+        self._origin = (float(self.origin[0]), float(self.origin[1]))
+        self._cs = (float(np.cos(yaw)), float(np.sin(yaw))) if yaw else None
+        # the factor as a Python float where there is one factor for all queries
+        self._one = (1.0 if scale is None else float(np.reshape(scale, -1)[0])
+                     if np.size(scale) == 1 else None)
+        # the last query's ρ·factor and gradient: a planner asks for ρ and then for the
+        # bearing at the same position (keyed by the query's bytes: a hit is the same answer)
+        self._memo: tuple[bytes, tuple[int, ...], FloatArray, FloatArray] | None = None
 
     @classmethod
     def from_cells(cls, cells: NDArray[np.int8], resolution: float, origin: ArrayLike,
@@ -133,15 +189,34 @@ class Grid(Shape):
     def _at(self, rel: FloatArray, inflate: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """ρ (..., 1) and ∂ρ/∂X (..., 1, 2) at rel (..., 1, 2): the field is in scenario
         units, so the query is divided by the episode's factor and ρ multiplied by it."""
+        key, memo = rel.tobytes(), self._memo
+        if memo is not None and memo[0] == key and memo[1] == rel.shape:
+            return memo[2] - _inflate(inflate), memo[3]
         sc = self.scale
-        if sc is None:
-            pts, f = rel, 1.0
-        elif np.ndim(sc) == 0:
-            pts, f = rel / sc, sc
+        if rel.size == 2 and self._one is not None:
+            # one robot (every `simulate`): Python floats, the same numbers (point_distance)
+            f = self._one
+            x, y = rel.item(0), rel.item(1)
+            if sc is not None:
+                x, y = x / f, y / f
+            r, gx, gy = point_distance(x, y, self.sdf, self._origin, self.resolution,
+                                       self._cs)
+            rho_f = np.array([r * f])
+            n_hat = np.array([[gx, gy]])
+            if rel.ndim != 2:
+                rho_f, n_hat = rho_f.reshape(rel.shape[:-1]), n_hat.reshape(rel.shape)
         else:
-            pts, f = rel / sc[..., None, None], sc[..., None]
-        rho, n_hat = grid_distance(pts, self.sdf, self.origin, self.resolution, self.yaw)
-        return rho * f - _inflate(inflate), n_hat
+            if sc is None:
+                pts, f = rel, 1.0
+            elif np.ndim(sc) == 0:
+                pts, f = rel / sc, sc
+            else:
+                pts, f = rel / sc[..., None, None], sc[..., None]
+            rho, n_hat = grid_distance(pts, self.sdf, self.origin, self.resolution,
+                                       self.yaw)
+            rho_f = rho * f
+        self._memo = (key, rel.shape, rho_f, n_hat)
+        return rho_f - _inflate(inflate), n_hat
 
     def clearance(self, rel, inflate=0.0):  # type: ignore[no-untyped-def]
         rho, n_hat = self._at(rel, inflate)

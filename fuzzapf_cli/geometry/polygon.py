@@ -30,6 +30,9 @@ BoolArray = NDArray[np.bool_]
 
 _TINY = float(np.finfo(np.float64).tiny)
 
+# np.clip's ufunc without the Python wrapper around it (a third of its cost here)
+_clip = getattr(getattr(np, "_core", None), "umath", np).clip
+
 
 def edges_of(vertices: list[FloatArray], closed: list[bool]) -> tuple[FloatArray, FloatArray]:
     """Edge arrays (k, E, 2) for k vertex lists (each (n, 2), n ≥ 2): consecutive vertices,
@@ -113,6 +116,91 @@ def signed_distance(rel: FloatArray, a: FloatArray, b: FloatArray, closed: BoolA
     n_hat = off / np.maximum(dist, _TINY)[..., None]
     n_hat = np.where(ins[..., None], -n_hat, n_hat)
     return np.where(ins, -dist, dist) - inflate, n_hat
+
+
+class Edges:
+    """Edge data of k outlines prepared once for `closest`: the coordinates of the start
+    points and edge vectors as separate contiguous arrays (..., k, E), |e|² floored as
+    `nearest` floors it, and per outline a bound on how deep inside a point can be."""
+
+    __slots__ = ("a", "ax", "ay", "by", "e", "ee", "ex", "ey", "inner")
+
+    def __init__(self, a: FloatArray, b: FloatArray, closed: BoolArray) -> None:
+        self.a = np.ascontiguousarray(a)
+        self.e = b - a
+        self.ax, self.ay = self.a[..., 0].copy(), self.a[..., 1].copy()
+        self.ex, self.ey = self.e[..., 0].copy(), self.e[..., 1].copy()
+        self.by = np.ascontiguousarray(b[..., 1])
+        self.ee = np.maximum(self.ex * self.ex + self.ey * self.ey, _TINY)
+        # A point inside an outline (even-odd) at distance d from its edges is the centre of
+        # a disc of radius d inside it, so 2d <= the bounding box's smaller side; the margin
+        # covers the even-odd test's rounding (relative to the coordinates).
+        ends = np.concatenate([a, b], axis=-2)
+        lo, hi = ends.min(axis=-2), ends.max(axis=-2)
+        size = np.minimum(hi[..., 0] - lo[..., 0], hi[..., 1] - lo[..., 1])
+        scale = np.abs(ends).max(axis=(-2, -1))
+        self.inner = np.where(closed, 0.5 * size + 1e-9 * (1.0 + scale), -np.inf)
+
+
+_ROWS: dict[tuple[int, int], NDArray[np.intp]] = {}
+
+
+def _row_starts(n: int, e: int) -> NDArray[np.intp]:
+    """0, e, 2e, ...: the flat index of each row's first edge (cached per size)."""
+    got = _ROWS.get((n, e))
+    if got is None:
+        got = _ROWS[(n, e)] = np.arange(n, dtype=np.intp) * e
+    return got
+
+
+class Nearest:
+    """What `closest` found: `dist` (..., k), `off` = rel − nearest point (..., k, 2),
+    `inside` (..., k) or None when no point can be inside; `point()` the nearest point."""
+
+    __slots__ = ("_flat", "_q", "dist", "inside", "off")
+
+    def __init__(self, dist: FloatArray, off: FloatArray, inside: BoolArray | None,
+                 q: FloatArray, flat: NDArray[np.intp]) -> None:
+        self.dist, self.off, self.inside, self._q, self._flat = dist, off, inside, q, flat
+
+    def point(self) -> FloatArray:
+        return self._q.reshape(-1, 2)[self._flat].reshape(self.off.shape)
+
+
+def closest(rel: FloatArray, ed: Edges) -> Nearest:
+    """`nearest` and `inside` in one pass over prepared edges, bit for bit the same numbers
+    (the same operations on the same values, in as few numpy calls as that allows): the
+    edges of every obstacle in one batch, the nearest picked by flat index, and the
+    even-odd test only where a point can be inside (`Edges.inner`, exact)."""
+    w = rel[..., None, :] - ed.a
+    w *= ed.e
+    t = w[..., 0] + w[..., 1]  # (p − a)·e
+    t /= ed.ee
+    _clip(t, 0.0, 1.0, out=t)
+    q = np.multiply(t[..., None], ed.e, out=w)
+    q += ed.a  # a + t·e
+    d = rel[..., None, :] - q
+    sq = d * d
+    d2 = sq[..., 0] + sq[..., 1]
+    j = d2.argmin(axis=-1)
+    flat = j.reshape(-1) + _row_starts(j.size, d2.shape[-1])
+    dist = np.sqrt(d2.reshape(-1)[flat]).reshape(j.shape)
+    off = d.reshape(-1, 2)[flat].reshape(rel.shape)
+    maybe = dist <= ed.inner
+    ins = None
+    if maybe.any():
+        ins = _even_odd(rel[..., 0:1], rel[..., 1:2], ed) & maybe
+    return Nearest(dist, off, ins, q, flat)
+
+
+def _even_odd(px: FloatArray, py: FloatArray, ed: Edges) -> BoolArray:
+    """`inside`'s crossing test on prepared edges (same operations), ignoring `closed`
+    (the caller's `Edges.inner` is −inf for open outlines)."""
+    ax, ay = ed.ax, ed.ay
+    straddle = (ay > py) != (ed.by > py)
+    dy = np.where(straddle, ed.ey, 1.0)  # ey = by − ay
+    x_at = ax + (py - ay) * ed.ex / dy
+    return np.count_nonzero(straddle & (px < x_at), axis=-1) % 2 == 1
 
 
 def _segment_segment(p0: FloatArray, d: FloatArray, a: FloatArray, b: FloatArray
@@ -267,13 +355,17 @@ class Polygon(Shape):
     nearest boundary point (negative inside a closed outline), ∂ρ/∂X the unit vector from
     that point toward the robot."""
 
-    __slots__ = ("a", "b", "closed", "outlines")
+    __slots__ = ("_edges", "_memo", "a", "b", "closed", "outlines")
 
     def __init__(self, a: FloatArray, b: FloatArray, closed: ArrayLike,
                  outlines: Sequence[FloatArray]) -> None:
         self.a, self.b = a, b
         self.closed = np.asarray(closed, dtype=bool)
         self.outlines = list(outlines)  # per obstacle: vertices (n, 2), reference frame
+        self._edges: Edges | None = None
+        # the last query's nearest points: a planner asks for ρ and then for the bearing
+        # at the same position (keyed by the query's bytes, so a hit is the same answer)
+        self._memo: tuple[bytes, tuple[int, ...], Nearest] | None = None
 
     @classmethod
     def from_vertices(cls, vertices: FloatArray, closed: bool) -> Polygon:
@@ -282,20 +374,31 @@ class Polygon(Shape):
         a, b = edges_of([v], [closed])
         return cls(a, b, [closed], [v])
 
+    def _nearest(self, rel: FloatArray) -> Nearest:
+        if self._edges is None:
+            self._edges = Edges(self.a, self.b, self.closed)
+        key = rel.tobytes()
+        memo = self._memo
+        if memo is not None and memo[0] == key and memo[1] == rel.shape:
+            return memo[2]
+        found = closest(rel, self._edges)
+        self._memo = (key, rel.shape, found)
+        return found
+
     def clearance(self, rel, inflate=0.0):  # type: ignore[no-untyped-def]
-        dist, q = nearest(rel, self.a, self.b)
-        ins = inside(rel, self.a, self.b, self.closed)
-        return np.where(ins, -dist, dist) - _inflate(inflate), (q, dist, ins)
+        found = self._nearest(rel)
+        ins = found.inside
+        rho = found.dist if ins is None else np.where(ins, -found.dist, found.dist)
+        return rho - _inflate(inflate), found
 
     def gradient(self, rel, partial):  # type: ignore[no-untyped-def]
-        q, dist, ins = partial
-        n_hat = (rel - q) / np.maximum(dist, _TINY)[..., None]
-        return np.where(ins[..., None], -n_hat, n_hat)
+        n_hat = partial.off / np.maximum(partial.dist, _TINY)[..., None]
+        return n_hat if partial.inside is None else np.where(partial.inside[..., None],
+                                                             -n_hat, n_hat)
 
     def bearing(self, rel: FloatArray) -> FloatArray:
         """From the robot to the nearest boundary point (what θ is measured to)."""
-        _, q = nearest(rel, self.a, self.b)
-        return q - rel
+        return self._nearest(rel).point() - rel
 
     def swept_gap(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
         return swept_gap(rel, disp, self.a, self.b, self.closed, _inflate(inflate))
