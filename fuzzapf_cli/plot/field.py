@@ -90,11 +90,19 @@ def _field_cmap() -> Any:
     return ListedColormap(colormaps["Greys"](np.linspace(0.02, 0.5, 256)), name="field")
 
 
+COLOURBAR_GAP_IN = 0.62  # the right metre axis' tick labels and label, in inches
+
+
 def field_colourbar(fig: Figure, ax: Axes, cs: Any, what: str) -> None:
     from matplotlib.ticker import LogFormatterSciNotation, LogLocator
+    from matplotlib.transforms import ScaledTranslation
 
-    cb = fig.colorbar(cs, ax=ax, shrink=0.6, pad=0.02, aspect=30,
-                      ticks=LogLocator(numticks=8), format=LogFormatterSciNotation())
+    # beside the axes, just clear of the metre axis on the right: a colorbar that takes
+    # its space from the gridspec cell is stranded far from an equal-aspect axes
+    beside = ax.transAxes + ScaledTranslation(COLOURBAR_GAP_IN, 0, fig.dpi_scale_trans)
+    cax = ax.inset_axes((1.0, 0.2, 0.03, 0.6), transform=beside, label="<colorbar>")
+    cb = fig.colorbar(cs, cax=cax, ticks=LogLocator(numticks=8),
+                      format=LogFormatterSciNotation())
     cb.minorticks_off()
     cb.set_label(f"potential {what}, log scale", fontsize=7)
     cb.ax.tick_params(labelsize=6)

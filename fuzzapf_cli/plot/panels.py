@@ -13,6 +13,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
 
 
 from ..planners import Channel
+from .declutter import REFERENCE, planned_legend
 from .layout import (
     log_if_wide,
     obstacle_name,
@@ -68,7 +69,7 @@ def panel_forces(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str]) -> N
     else:
         handles = [Line2D([], [], color="#444444", ls=ls, label=lab)
                    for _, lab, _, ls in FORCE_SERIES]
-    ax.legend(handles=handles, fontsize=7, ncol=3, loc="best", framealpha=0.85)
+    planned_legend(ax, handles=handles, fontsize=7, ncol=3, framealpha=0.85)
     ax.set_ylabel("|F| [planner units]", fontsize=8)
     ax.set_title("forces on the robot" + (" (log scale)" if log else ""), fontsize=8,
                  loc="left")
@@ -161,8 +162,8 @@ def panel_clearance(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
                             thick_inside=False)
     r = scn.robot.radius
     top = max(float(np.nanmax(run.record.clearance)) for run in runs)
-    ax.axhline(0.0, color=COLLISION_COLOUR, lw=0.9)
-    ax.axhline(r, color="black", lw=0.9, ls="--")
+    ax.axhline(0.0, color=COLLISION_COLOUR, lw=0.9, gid=REFERENCE)
+    ax.axhline(r, color="black", lw=0.9, ls="--", gid=REFERENCE)
     handles += [Line2D([], [], color=COLLISION_COLOUR, lw=0.9, label="contact"),
                 Line2D([], [], color="black", lw=0.9, ls="--", label=f"robot radius {r:g}")]
     # the influence distances of the obstacles drawn (a few distinct values at most)
@@ -170,7 +171,7 @@ def panel_clearance(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
     rho0 = sorted({scn.obstacles[j].influence for j in shown})
     if len(rho0) <= 4:
         for value in rho0:
-            ax.axhline(value, color=OBSTACLE_GREY, lw=0.8, ls=(0, (4, 3)))
+            ax.axhline(value, color=OBSTACLE_GREY, lw=0.8, ls=(0, (4, 3)), gid=REFERENCE)
         handles.append(Line2D([], [], color=OBSTACLE_GREY, lw=0.8, ls=(0, (4, 3)),
                               label="ρ0 " + ", ".join(f"{v:g}" for v in rho0)))
     if top > WIDE_RANGE * r / 2:
@@ -183,8 +184,8 @@ def panel_clearance(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
         ax.yaxis.set_minor_locator(NullLocator())
         ax.set_ylim(min(-0.1 * r, float(np.nanmin([run.record.clearance.min()
                                                   for run in runs]))), top * 1.5)
-    ax.legend(handles=handles, fontsize=6.5, loc="best", framealpha=0.85,
-              ncol=min(4, len(handles)))
+    planned_legend(ax, handles=handles, fontsize=6.5, framealpha=0.85,
+                   ncol=min(4, len(handles)))
     ax.set_ylabel("clearance [units]", fontsize=8)
     ax.set_title("clearance per obstacle (surface to surface)"
                  + (", symlog scale" if ax.get_yscale() == "symlog" else ""),

@@ -14,6 +14,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
 
 
 from .canvas import new_figure
+from .declutter import Label, declutter
 from .field import draw_field, field_colourbar
 from .layout import (
     CORNERS,
@@ -90,7 +91,7 @@ def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
         if cs is not None:
             limits = (float(cs.norm.vmin), float(cs.norm.vmax))
             field_colourbar(fig, ax, cs, what)
-    draw_scene(ax, runs, colours, obstacle_colours, frozen)
+    labels = draw_scene(ax, runs, colours, obstacle_colours, frozen)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal", adjustable="box")
@@ -104,9 +105,10 @@ def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
     corners = corners_by_emptiness(runs, view, avoid=box)
     if box is not None and corners[0][1] <= EMPTY_CORNER:  # an inset must not hide anything
         loc = corners.pop(0)[0]
-        _zoom_inset(ax, runs, colours, obstacle_colours, frozen, box, loc, field, limits)
+        labels += _zoom_inset(ax, runs, colours, obstacle_colours, frozen, box, loc, field,
+                              limits)
     legend(ax, runs, colours, is_moving(longest_run(runs).record.goal), field,
-            corners[0][0] if corners[0][1] <= EMPTY_CORNER else None, path_h)
+            [c for c, score in corners if score <= EMPTY_CORNER], path_h)
     planners = " vs ".join(dict.fromkeys(r.planner for r in runs))
     title = f"{runs[0].name} — {planners}"
     if field and frozen is not None:
@@ -152,12 +154,14 @@ def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
         first_t = first_t or axes[0]
     if first_t is not None:
         first_t.set_xlim(0, max(r.end_time for r in runs) or 1.0)
+    # legends and labels off the data and off each other, measured on the laid-out figure
+    declutter(fig, labels)
     return fig
 
 
 def _zoom_inset(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
                 obstacle_colours: Sequence[str], frozen: int | None, box: Box, loc: str,
-                field: bool, limits: tuple[float, float] | None) -> None:
+                field: bool, limits: tuple[float, float] | None) -> list[Label]:
     # Same fractions of the equal-aspect main axes: give the box the view's aspect so the
     # inset shows all of it at equal scale.
     vx0, vx1, vy0, vy1 = ax.get_xlim() + ax.get_ylim()
@@ -184,18 +188,20 @@ def _zoom_inset(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
     # time markers spaced for the stretch the inset shows, not for the whole run
     rows = np.flatnonzero(_inside(longest_run(runs).record.robot, box))
     window = (int(rows[0]), int(rows[-1])) if rows.size > 1 else None
-    draw_scene(ins, runs, colours, obstacle_colours, frozen, window=window, closest=True)
+    labels = draw_scene(ins, runs, colours, obstacle_colours, frozen, window=window,
+                        closest=True)
     ins.set_xlim(box[0], box[1])
     ins.set_ylim(box[2], box[3])
     ins.set_aspect("equal", adjustable="box")
     ins.tick_params(labelsize=6)
     ins.grid(True, lw=0.4, alpha=0.4)
     ins.set_facecolor("white")
-    ins.text(0.03 if not left else 0.97, 0.97 if lower else 0.03, "zoom: within ρ0",
+    note = ins.text(0.03 if not left else 0.97, 0.97 if lower else 0.03, "zoom: within ρ0",
              transform=ins.transAxes, fontsize=7, ha="left" if not left else "right",
              va="top" if lower else "bottom", color="#333333",
              bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 1})
     ax.indicate_inset_zoom(ins, edgecolor="#333333", alpha=0.8, lw=0.8)
+    return [Label(note, [], droppable=False, fixed=True), *labels]
 
 
 def _inside(points: FloatArray, box: Box) -> NDArray[np.bool_]:

@@ -13,6 +13,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
     from matplotlib.axes import Axes
 
 
+from .declutter import Label, planned_legend, ring_spots, time_stamp_spots
 from .layout import (
     body_reach,
     is_moving,
@@ -24,6 +25,10 @@ from .layout import (
 )
 from .runs import PlotRun
 from .style import COLLISION_COLOUR, GOAL_COLOUR, MAX_NAMED, OBSTACLE_GREY, FloatArray
+
+# the goal is drawn above the robot's end square (a run that reaches the goal ends on it),
+# smaller than the square, so both stay visible
+GOAL_MS, GOAL_Z = 7.5, 8.5
 
 
 def _draw_disc(ax: Axes, centre: Sequence[float], radius: float, influence: float,
@@ -57,11 +62,13 @@ def _draw_body(ax: Axes, scn: Scenario, j: int, centre: Sequence[float], colour:
 
 def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
                 obstacle_colours: Sequence[str], frozen: int | None, *,
-                window: tuple[int, int] | None = None, closest: bool = False) -> None:
+                window: tuple[int, int] | None = None, closest: bool = False) -> list[Label]:
     """Obstacles, goal, robot paths and time markers on a path axes.
 
     `window` (row range) sets the time-marker spacing (the zoom inset uses the stretch it
     shows); `closest` also draws each obstacle where it was when the robot came closest.
+    Returns the obstacle names and time stamps, for `declutter.place_labels` to move off
+    the data once the figure is laid out.
     """
     longest = longest_run(runs)
     rec, scn = longest.record, longest.scenario
@@ -70,11 +77,16 @@ def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
     step = nice_step(float(t[hi] - t[lo]) if hi > lo else float(t[-1]))
     marks = marker_indices(t, step)
     n_runs = len(runs)
+    names: list[Label] = []
+    stamps: list[Label] = []
 
-    def stamp(where: FloatArray, when: float, colour: str, dx: float, ha: str) -> None:
-        ax.annotate(f"{round(when, 6):g} s", where, xytext=(dx, 3 if dx > 0 else -3),
-                    textcoords="offset points", fontsize=6, color=colour, ha=ha,
-                    va="bottom" if dx > 0 else "top", zorder=6)
+    def stamp(where: FloatArray, when: float, colour: str, side: str) -> None:
+        spots = time_stamp_spots(where, side)
+        s0 = spots[0]
+        art = ax.annotate(f"{round(when, 6):g} s", s0.xy, xytext=s0.offset,
+                          textcoords="offset points", fontsize=6, color=colour, ha=s0.ha,
+                          va=s0.va, zorder=6)
+        stamps.append(Label(art, spots))
 
     # obstacles: body + dashed influence at the start (or the frozen time), track, end
     first = frozen if frozen is not None else 0
@@ -87,19 +99,21 @@ def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
         if len(scn.obstacles) > MAX_NAMED:
             # crowded: names below the influence circles would overlap; the index (as in
             # "obstacle 3" of the panels) fits on the body
-            ax.annotate(str(j), track[first], ha="center", va="center", fontsize=5.5,
-                        color="black", zorder=6)
+            art = ax.annotate(str(j), track[first], ha="center", va="center",
+                              fontsize=5.5, color="black", zorder=6)
+            names.append(Label(art, [], droppable=False, fixed=True))
         elif len(scn.obstacles) > 1 or ob.name:
-            below = (track[first][0], track[first][1] - body_reach(ob) - ob.influence)
-            ax.annotate(obstacle_name(scn, j), below, xytext=(0, -2),
-                        textcoords="offset points", fontsize=7, color=c, ha="center",
-                        va="top", zorder=6)
+            spots = ring_spots(track[first], body_reach(ob) + ob.influence)
+            art = ax.annotate(obstacle_name(scn, j), spots[0].xy, xytext=spots[0].offset,
+                              textcoords="offset points", fontsize=7, color=c,
+                              ha=spots[0].ha, va=spots[0].va, zorder=6)
+            names.append(Label(art, spots, droppable=False))
         if not is_moving(track):
             continue
         ax.plot(track[:, 0], track[:, 1], color=c, lw=0.9, alpha=0.7, zorder=2)
         ax.plot(track[marks, 0], track[marks, 1], "o", ms=3, color=c, zorder=4)
         for i in marks:
-            stamp(track[i], float(t[i]), c, 3, "left")
+            stamp(track[i], float(t[i]), c, "right")
         last = len(track) - 1
         if last != first:
             _draw_body(ax, scn, j, track[last], c, faint=True)
@@ -115,13 +129,15 @@ def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
         ax.plot(g[:, 0], g[:, 1], color=GOAL_COLOUR, lw=0.9, ls=(0, (1, 2)), zorder=3)
         ax.plot(*g[0], "^", ms=8, mfc="white", mec=GOAL_COLOUR, mew=1.3, zorder=7)
         ax.plot(g[marks, 0], g[marks, 1], "^", ms=3.5, color=GOAL_COLOUR, zorder=4)
-        ax.plot(*g[-1], "^", ms=9, color=GOAL_COLOUR, zorder=7)
+        ax.plot(*g[-1], "^", ms=GOAL_MS, color=GOAL_COLOUR, mec="white", mew=0.7,
+                zorder=GOAL_Z)
         if frozen is not None:
             ax.plot(*g[frozen], "^", ms=9, color=GOAL_COLOUR, mec="black", zorder=7)
     else:
         from matplotlib.patches import Circle
 
-        ax.plot(*g[0], "^", ms=9, color=GOAL_COLOUR, zorder=7)
+        ax.plot(*g[0], "^", ms=GOAL_MS, color=GOAL_COLOUR, mec="white", mew=0.7,
+                zorder=GOAL_Z)
         ax.add_patch(Circle(g[0], scn.goal.tolerance, fill=False, ec=GOAL_COLOUR, lw=0.7,
                             ls=":", zorder=3))
 
@@ -141,19 +157,21 @@ def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
                       headlength=4.5, headaxislength=4, zorder=6, label="_heading")
         if n_runs == 1:
             for i in rm:
-                stamp(r[i], float(rt[i]), c, -3, "right")
-        ax.plot(*r[-1], "s", ms=7, color=c, mec="black", mew=0.8, zorder=8)
+                stamp(r[i], float(rt[i]), c, "left")
+        ax.plot(*r[-1], "s", ms=8.5, color=c, mec="black", mew=0.8, zorder=8)
         if frozen is not None and frozen < len(r):
             ax.plot(*r[frozen], "o", ms=7, mfc="white", mec=c, mew=1.8, zorder=9)
         if run.outcome == "collision":
             ax.plot(*r[-1], "X", ms=12, color=COLLISION_COLOUR, mec="white", mew=0.8,
                     zorder=9)
     ax.plot(*runs[0].record.robot[0], "s", ms=8, mfc="white", mec="black", mew=1.2, zorder=8)
+    return names + stamps  # names first: they get the better spots
 
 
 def legend(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
-            moving: bool, field_on: bool, loc: str | None, axes_h: float) -> None:
-    """Runs and symbols; inside the corner `loc`, or below the axes when no corner is free."""
+            moving: bool, field_on: bool, locs: Sequence[str], axes_h: float) -> None:
+    """Runs and symbols; inside the first of the corners `locs` that hides no data, or
+    below the axes when none is free."""
     from matplotlib.lines import Line2D
 
     with_scn = len({r.name for r in runs}) > 1
@@ -176,13 +194,14 @@ def legend(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
     if field_on:
         handles.append(Line2D([], [], ls="none", marker="o", ms=7, mfc="white",
                               mec="black", label="robot at field time"))
-    # a legend taller than half the axes would run into the inset or the path: go below
-    if loc is not None and 0.2 + 0.16 * len(handles) < 0.48 * (axes_h - 0.9):
-        ax.legend(handles=handles, loc=loc, fontsize=7, framealpha=0.9)
-    else:
-        # below the tick labels and x label (~34 pt), whatever the axes' height
-        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=2,
-                  fontsize=7, framealpha=0.9, borderaxespad=34 / 7)
+    # below the tick labels and x label (~34 pt), whatever the axes' height
+    below = {"loc": "upper center", "bbox_to_anchor": (0.5, 0.0), "ncol": 2,
+             "borderaxespad": 34 / 7}
+    # a legend taller than half the axes would run into the inset or the path: go below;
+    # else the free corners, emptiest first (declutter.place_legends checks the pixels)
+    fits = 0.2 + 0.16 * len(handles) < 0.48 * (axes_h - 0.9)
+    planned_legend(ax, locs if fits else (), outside=below, handles=handles, fontsize=7,
+                   framealpha=0.9)
 
 
 def metre_axes(ax: Axes, scn: Scenario) -> None:
