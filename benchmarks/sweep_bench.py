@@ -61,11 +61,11 @@ def acting(k: int, steps: int, seed: int) -> Scenario:
 
 
 def lockstep(planner: str, scns: list[Scenario]) -> float:
-    """Episode-steps/s of `engine.simulate_lockstep` as sweeps call it (no breakdown)."""
+    """Episode-steps/s of `engine.lockstep_metrics`, as sweeps call it."""
     t0 = time.perf_counter()
-    runs = engine.simulate_lockstep(scns, planner, breakdown=False)
+    runs = engine.lockstep_metrics(scns, planner)
     wall = time.perf_counter() - t0
-    return sum(r.metrics.steps for r in runs) / wall
+    return sum(m.steps for m in runs) / wall
 
 
 def clutter(episodes: int) -> list[Scenario]:

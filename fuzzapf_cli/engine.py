@@ -484,17 +484,20 @@ def kinematics(eps: Episodes, s: State, v: FloatArray, goal_moves: bool) -> None
 Before = tuple[int, FloatArray, FloatArray, FloatArray, FloatArray]  # step, x, goal, obs, step
 
 
-def swept_obstacles(eps: Episodes, before: Before, v: FloatArray
-                    ) -> dict[int, tuple[int, float]]:
+def swept_obstacles(eps: Episodes, before: Before, v: FloatArray,
+                    gap: FloatArray | None = None) -> dict[int, tuple[int, float]]:
     """Phase 4a: contacts between two samples that both samples miss — the bodies overlap
     during the step but are clear at both ends. `before`: (step, x, goal, obstacles, their
-    displacement) at the step's start. {episode row: (obstacle, time of contact)}."""
+    displacement) at the step's start; `gap` the step's swept gaps if already computed.
+    {episode row: (obstacle, time of contact)}."""
     dt = eps.dt
     step, x, _, obs, obs_step = before
     v = v.reshape(-1, 2)
     rel = x[:, None, :] - obs
     disp = (v * dt)[:, None, :] - obs_step
-    gap, _ = eps.shape.swept_gap(rel, disp, eps.robot_radius)
+    if gap is None:
+        gap, _ = eps.shape.swept_gap(rel, disp, eps.robot_radius)
+    gap = gap.reshape(rel.shape[:-1])
     if not (gap <= 0.0).any():
         return {}
     end, _ = eps.shape.clearance(rel + disp, eps.robot_radius)
@@ -812,21 +815,54 @@ def simulate_lockstep(
     each episode's run equals `simulate` of its scenario. Episodes must share dt, the
     number and kinds of obstacles and whether the robot has max_accel.
 
-    `breakdown=False` (sweeps, which keep metrics only) skips recomputing the per-obstacle
-    breakdown for the record: its planner channels (f_att, f_rep, gains, fuzzy inputs) are
-    NaN and its potentials None, so such a run cannot be logged, and `att_dominance` is None;
-    every other metric is the same, since it depends only on positions, clearances and
-    F_total (docs/model.md, "Sweeps")."""
+    `breakdown=False` skips recomputing the per-obstacle breakdown for the record: its
+    planner channels (f_att, f_rep, gains, fuzzy inputs) are NaN and its potentials None, so
+    such a run cannot be logged, and `att_dominance` is None; every other metric is the same,
+    since it depends only on positions, clearances and F_total (docs/model.md, "Sweeps").
+    A caller that wants the metrics only uses `lockstep_metrics`, which keeps no record."""
     if not isinstance(planner, Planner):
         planner = make_planner(scenarios[0].planner, planner)
+    n = len(scenarios)
+    buf, steps_of, endings, goal_moves, motions = _advance(scenarios, planner, progress, True)
+    assert isinstance(buf, _Buffers)
+    return [_finish(scenarios[e], planner, buf, e, steps_of[e], endings[e], goal_moves,
+                    breakdown, motions[e]) for e in range(n)]
+
+
+def lockstep_metrics(
+    scenarios: Sequence[Scenario],
+    planner: Planner | str | None = None,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Metrics]:
+    """The metrics of `simulate_lockstep`'s runs (what a sweep row needs) without any record:
+    they are accumulated step by step over the live episodes (`_Tally`), so the cost follows
+    the live episodes and nothing is done per episode inside the loop. Equal to the metrics
+    of each episode's `simulate` to rounding (their sums run in another order), except
+    `att_dominance`, which needs the potentials and is None (as with `breakdown=False`)."""
+    if not isinstance(planner, Planner):
+        planner = make_planner(scenarios[0].planner, planner)
+    tally = _advance(scenarios, planner, progress, False)[0]
+    assert isinstance(tally, _Tally)
+    return [tally.out[e] for e in range(len(scenarios))]
+
+
+def _advance(scenarios: Sequence[Scenario], planner: Planner,
+             progress: Callable[[int, int], None] | None, keep_record: bool
+             ) -> tuple[_Buffers | _Tally, dict[int, int], dict[int, Ending], bool,
+                        list[Motion]]:
+    """The loop of the phases over all episodes until every one has ended: the record's
+    buffers (`keep_record`; with each episode's limits for the record, its steps and ending)
+    or else the metrics tallied on the way (`_Tally`)."""
     eps, s = _setup(scenarios)
+    motions = [_motion(eps, e) for e in range(len(scenarios))] if keep_record else []
     commanded = planner.commands == "velocity"
     n, k = len(scenarios), s.obs.shape[1]
-    motions = [_motion(eps, e) for e in range(n)]  # for the record, after episodes end
     max_steps = int(eps.max_steps.max())
-    buf = _Buffers(n, k, min(max_steps + 1, 1024), max_steps + 1)
     goal_moves = bool(eps.v_goal.any()) or (eps.accel is not None and bool(eps.accel.goal.any()))
-    if not goal_moves:
+    buf = _Buffers(n, k, min(max_steps + 1, 1024), max_steps + 1) if keep_record else None
+    tally = None if keep_record else _Tally(eps, s)
+    if buf is not None and not goal_moves:
         buf.goal[0] = s.goal
     live = np.arange(n)
     all_live = True
@@ -839,6 +875,7 @@ def simulate_lockstep(
 
     def history(first: int, last: int) -> FloatArray:
         """Recorded goal distances of steps first..last, (steps, live episodes)."""
+        assert buf is not None  # without a record the detector is kept up to date (_Tally)
         x = buf.x[first:last + 1] if all_live else buf.x[first:last + 1][:, live]
         if goal_moves:
             g = buf.goal[first:last + 1] if all_live else buf.goal[first:last + 1][:, live]
@@ -853,7 +890,8 @@ def simulate_lockstep(
         # phase 1 (the robot's step of the previous iteration led here)
         total, ref, rho, acted = forces(planner, eps, s)
         f_mag = _norms(total)
-        rmin = float(rho.min()) if k else math.inf
+        near = tally.row(rho, f_mag) if tally is not None else None
+        rmin = (float(near.min()) if near is not None else float(rho.min())) if k else math.inf
         step = s.step
         # phase 5: only the detectors that can fire at this step; forces that do not act
         # leave F_total = F_ref, which cannot be below a fraction of itself (docs/model.md)
@@ -867,23 +905,32 @@ def simulate_lockstep(
             ended = termination(eps, s, det, rho, ref, f_mag, swept, crossed, history, checks)
         if escapes.name is not None and (ended or escapes.active):
             escapes.hand_over(eps, s, det, live, ended, step)
-        record(buf, s, total, live, all_live, goal_moves, eps.drive.heading,  # phase 6
-               None if eps.accel is None else eps.v_goal)
+        if buf is not None:
+            record(buf, s, total, live, all_live, goal_moves, eps.drive.heading,  # phase 6
+                   None if eps.accel is None else eps.v_goal)
+        else:
+            _progress_so_far(eps, s, det)
         if progress is not None:
             progress(step, max_steps)
         if ended:
             for row, ending in ended.items():
                 e = int(live[row])
-                if ending[0] in ("stuck", "timeout"):
+                if buf is not None and ending[0] in ("stuck", "timeout"):
                     _check_finite_forces(buf, e, step, eps.dt)
                 endings[e], steps_of[e] = ending, step
+                escapes.active.pop(e, None)  # an episode that ends mid-engagement
             keep = np.array([row not in ended for row in range(len(live))])
+            if tally is not None:
+                tally.finish(eps, s, live, ended, step)
             if not keep.any():
                 break
             live, all_live = live[keep], False
             eps.take(keep)
             s.take(keep, eps)
             det.take(keep, eps.window)
+            if tally is not None:
+                tally.take(keep)
+                near = near[keep]  # type: ignore[index]
             total, rho = total[keep], rho[keep]
             f_mag = _norms(total)
             rmin = float(rho.min()) if k else math.inf
@@ -895,14 +942,137 @@ def simulate_lockstep(
         # phase 4 below is only possible where some gap is smaller than how far the bodies
         # move in a step; it needs the step's start, which phase 3 moves on
         sweep_obs, sweep_goal = bool(k) and rmin <= eps.obs_reach, step + 1 >= det.goal_next
+        gap = None
+        if tally is not None and k:  # the closest approach along the step, where it counts
+            gap = tally.sweep(eps, s, v, near, sweep_obs)  # type: ignore[arg-type]
         before = ((step, s.x.copy(), s.goal.copy(), s.obs.copy(), s.obs_step)
                   if sweep_obs or sweep_goal else None)
         kinematics(eps, s, v, goal_moves)  # phase 3
-        swept = swept_obstacles(eps, before, v) if sweep_obs else {}  # type: ignore[arg-type]
+        if tally is not None:
+            tally.moved(s)
+        swept = (swept_obstacles(eps, before, v, gap)  # type: ignore[arg-type]
+                 if sweep_obs else {})
         crossed = swept_goal(eps, before, v) if sweep_goal else {}  # type: ignore[arg-type]
         _apply_schedule(eps, s, live)
-    return [_finish(scenarios[e], planner, buf, e, steps_of[e], endings[e], goal_moves,
-                    breakdown, motions[e]) for e in range(n)]
+    return (buf if buf is not None else tally), steps_of, endings, goal_moves, motions  # type: ignore[return-value]
+
+
+def _progress_so_far(eps: Episodes, s: State, det: _Detectors) -> None:
+    """The progress detector brought up to date with this step's goal distance (runs that
+    keep no record, which `history` reads): the same recurrence as `_catch_up`."""
+    step = s.step
+    if det.scanned >= step:
+        return
+    dist = _goal_distance(s.x, s.goal)
+    better = dist < det.best - eps.progress_eps
+    if better.any():
+        det.best = np.where(better, dist, det.best)
+        det.best_step = np.where(better, step, det.best_step)
+    det.scanned = step
+
+
+class _Tally:
+    """A sweep row's metrics accumulated as the episodes advance, one array entry per live
+    episode (`lockstep_metrics`): what `compute_metrics` reads from a record, step by step.
+
+    Per row: the smallest sample clearance and |F_total|'s sum; per step: the path, its
+    heading changes, and the closest approach between the two samples (`Shape.swept_gap`),
+    evaluated only for the episodes where it can undercut the smallest clearance so far —
+    ρ is 1-Lipschitz in the robot's position and no gap closes by more than
+    `Episodes.closing_obs` in a step, so elsewhere it cannot. Lengths in force-law units
+    except the path (scenario units, as the record's positions)."""
+
+    def __init__(self, eps: Episodes, s: State) -> None:
+        n = len(eps.m)
+        self.clear = np.full(n, math.inf)  # smallest clearance so far (force-law units)
+        self.force = np.zeros(n)  # Σ|F_total| over the rows
+        self.path = np.zeros(n)
+        self.turn = np.zeros(n)  # Σ heading changes
+        self.osc = np.zeros(n, dtype=np.int64)
+        self.heading = np.full(n, math.nan)  # the last moving segment's heading
+        self.m = eps.m[:, None]
+        self.xs = s.x / self.m  # the robot in scenario units at the last row
+        self.out: dict[int, Metrics] = {}
+
+    def take(self, keep: NDArray[np.bool_]) -> None:
+        for name in ("clear", "force", "path", "turn", "osc", "heading", "m", "xs"):
+            setattr(self, name, getattr(self, name)[keep])
+
+    def row(self, rho: FloatArray, f_mag: FloatArray | float) -> FloatArray | None:
+        """Row i: its clearances (E, k) and |F_total|; returns each episode's smallest ρ."""
+        self.force += f_mag
+        if not rho.shape[-1]:
+            return None
+        near = rho.reshape(len(self.clear), -1).min(axis=-1)
+        np.minimum(self.clear, near, out=self.clear)
+        return near
+
+    def sweep(self, eps: Episodes, s: State, v: FloatArray, near: FloatArray, every: bool
+              ) -> FloatArray | None:
+        """The swept gap (E, k) of the coming step (all episodes when `every`, for phase 4a
+        to reuse; else None) after folding it into the smallest clearance where it can
+        undercut it."""
+        rows = None if every else np.flatnonzero(near - eps.closing_obs < self.clear)
+        if rows is not None and not rows.size:
+            return None
+        if rows is not None and rows.size == len(near):
+            rows = None
+        x, obs, obs_step = s.x, s.obs, s.obs_step
+        vdt = v.reshape(-1, 2) * eps.dt
+        shape, radius = eps.shape, eps.robot_radius
+        if rows is not None:
+            x, obs, obs_step, vdt = x[rows], obs[rows], obs_step[rows], vdt[rows]
+            shape, radius = shape.take_episodes(rows), radius[rows]
+        rel = x[:, None, :] - obs
+        gap, _ = shape.swept_gap(rel, vdt[:, None, :] - obs_step, radius)
+        gap = gap.reshape(len(x), -1)
+        if rows is None:
+            np.minimum(self.clear, gap.min(axis=-1), out=self.clear)
+            return gap if every else None
+        self.clear[rows] = np.minimum(self.clear[rows], gap.min(axis=-1))
+        return None
+
+    def moved(self, s: State) -> None:
+        """The robot's step from the last row to this one: path and heading changes."""
+        xs = s.x / self.m
+        seg = xs - self.xs
+        self.xs = xs
+        length = np.hypot(seg[:, 0], seg[:, 1])
+        self.path += length
+        moving = length > 0
+        heading = np.arctan2(seg[:, 1], seg[:, 0])
+        with np.errstate(invalid="ignore"):
+            dh = np.abs((heading - self.heading + math.pi) % (2 * math.pi) - math.pi)
+        turned = moving & ~np.isnan(self.heading)
+        if turned.any():
+            self.turn += np.where(turned, dh, 0.0)
+            self.osc += turned & (dh > OSCILLATION_ANGLE)
+        self.heading = np.where(moving, heading, self.heading)
+
+    def finish(self, eps: Episodes, s: State, live: IntArray, ended: dict[int, Ending],
+               step: int) -> None:
+        """The metrics of the episodes that end at this row (`compute_metrics`'s)."""
+        for row, (outcome, reason, reached_at) in ended.items():
+            body = (s.x[row], s.goal[row], s.obs[row])
+            if not all(np.isfinite(a).all() for a in body) or not math.isfinite(
+                    self.force[row]):
+                raise SimulationError("the state or the force became non-finite (the "
+                                      "scenario's gains or lengths overflow double "
+                                      "precision); use smaller values")
+            clear = float(self.clear[row] / eps.m[row]) if s.obs.shape[1] else None
+            metrics = Metrics(
+                outcome=outcome, steps=step, sim_time=step * eps.dt,
+                path_length=float(self.path[row]), min_clearance=clear,
+                collisions=int(outcome == "collision"), oscillations=int(self.osc[row]),
+                time_to_goal=(reached_at if reached_at is not None else step * eps.dt)
+                if outcome == "reached" else None,
+                mean_force=float(self.force[row]) / (step + 1),
+                heading_smoothness=float(self.turn[row]), reason=reason)
+            for name, value in metrics.to_dict().items():
+                if isinstance(value, float) and not math.isfinite(value):
+                    raise SimulationError(f"the metric {name} overflows double precision "
+                                          f"({value}); use smaller lengths or speeds")
+            self.out[int(live[row])] = metrics
 
 
 def _norms(a: FloatArray) -> FloatArray | float:

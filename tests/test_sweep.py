@@ -485,8 +485,9 @@ random:
 def test_lockstep_equals_per_episode_runs(write: Callable[..., Path], planner: str) -> None:
     """200 random episodes per planner, grouped by structure and advanced in lockstep: for a
     batch-invariant planner each record and each metric equals the episode's own run to 1e-9
-    (that is what lets a sweep use lockstep and stay replayable by `run`)."""
-    from fuzzapf_cli.engine import simulate, simulate_lockstep
+    (that is what lets a sweep use lockstep and stay replayable by `run`); so do the metrics
+    `lockstep_metrics` tallies without a record (what sweeps call)."""
+    from fuzzapf_cli.engine import lockstep_metrics, simulate, simulate_lockstep
     from fuzzapf_cli.planners import make_planner
 
     plan = Plan.load(write(LOCKSTEP.format(planners=json.dumps([planner]))))
@@ -500,14 +501,19 @@ def test_lockstep_equals_per_episode_runs(write: Callable[..., Path], planner: s
     assert len(groups) > 1 and all(len(g) > 10 for g in groups.values())
     for idx in groups.values():
         together = simulate_lockstep([scns[j] for j in idx], pl)
-        for j, run in zip(idx, together, strict=True):
+        tallied = lockstep_metrics([scns[j] for j in idx], pl)
+        for j, run, metrics in zip(idx, together, tallied, strict=True):
             alone = simulate(scns[j], pl)
-            a, b = alone.metrics.to_dict(), run.metrics.to_dict()
-            assert (a.pop("outcome"), a.pop("steps"), a.pop("reason")) == \
-                (b.pop("outcome"), b.pop("steps"), b.pop("reason"))
-            for k, v in a.items():
-                assert v == b[k] if v is None or b[k] is None else \
-                    v == pytest.approx(b[k], rel=1e-9, abs=1e-9), k
+            for got in (run.metrics, metrics):
+                a, b = alone.metrics.to_dict(), got.to_dict()
+                if got is metrics:  # no potentials without a record
+                    assert b.pop("att_dominance") is None
+                    a.pop("att_dominance")
+                assert (a.pop("outcome"), a.pop("steps"), a.pop("reason")) == \
+                    (b.pop("outcome"), b.pop("steps"), b.pop("reason"))
+                for k, v in a.items():
+                    assert v == b[k] if v is None or b[k] is None else \
+                        v == pytest.approx(b[k], rel=1e-9, abs=1e-9), k
             for name, want in alone.record.arrays().items():
                 got = getattr(run.record, name)
                 scale = max(1.0, float(np.abs(want).max())) if want.size else 1.0
@@ -543,3 +549,23 @@ def test_cli_unusable_draws_and_base(cli: Callable[..., Any], write: Callable[..
               "  robot.start: [[0, 0], [6, 6]]\n  goal.position: [[0, 0], [6, 6]]\n", "b2")
     res = cli("sweep", p, "-o", tmp_path / "r.csv", "--workers", "1")
     assert res.exit_code == 2 and "no valid world in 20 draws" in res.stderr
+
+
+def test_lockstep_escapes_end_mid_engagement(write: Callable[..., Path]) -> None:
+    """Episodes that end while their escape strategy steers drop out of the lockstep batch
+    (they used to stay engaged and crash the next step); rows equal their own runs."""
+    from fuzzapf_cli.engine import lockstep_metrics, simulate
+
+    plan = Plan.load(write("name: esc\nepisodes: 60\nseed: 1\n"
+                           "planners: [traditional+random_walk]\nkinds: [random_walls]\n"))
+    scns = [plan.scenario(plan.episode(i), 0) for i in range(60)]
+    groups: dict[int, list[int]] = {}
+    for j, s in enumerate(scns):
+        groups.setdefault(len(s.obstacles), []).append(j)
+    for idx in groups.values():
+        tallied = lockstep_metrics([scns[j] for j in idx], "traditional+random_walk")
+        for j, got in zip(idx, tallied, strict=True):
+            want = simulate(scns[j], "traditional+random_walk").metrics
+            assert (got.outcome, got.steps, got.reason) == (want.outcome, want.steps,
+                                                             want.reason)
+            assert got.path_length == pytest.approx(want.path_length, rel=1e-9)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..engine import SimulationError, simulate, simulate_lockstep
+from ..engine import SimulationError, lockstep_metrics, simulate
 from ..io_safety import Interrupted, interrupts
 from ..planners import make_planner
 from ..scenario import file_stem
@@ -66,9 +66,10 @@ def make_tasks(plan: Plan, todo: list[tuple[int, int, str]]) -> list[Task]:
             sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1], order[kv[0][2]]))]
 
 
-def episode_row(plan: Plan, ep: Any, g: int, planner: str, run: Any, wall: float,
+def episode_row(plan: Plan, ep: Any, g: int, planner: str, m: Any, wall: float,
                 error: str | None = None) -> dict[str, Any]:
-    m = None if run is None else run.metrics
+    """The table row of episode `ep` at grid point g: `m` its `engine.Metrics` (None for an
+    episode that could not be simulated: then `error` says why)."""
     row: dict[str, Any] = {
         "episode": ep.index, "grid": g, "planner": planner,
         "outcome": "error" if m is None else m.outcome,
@@ -100,8 +101,10 @@ def _structure(scn: Any) -> tuple[Any, ...]:
 
 
 def _alone(scn: Any, planner: Any) -> tuple[Any, str | None]:
+    # the same tally as a lockstep group's, so a row does not depend on its batch's other
+    # episodes even in the last digit (sums over steps run in one order)
     try:
-        return simulate(scn, planner), None
+        return lockstep_metrics([scn], planner)[0], None
     except SimulationError as exc:
         return None, str(exc)
 
@@ -112,8 +115,8 @@ def run_task(plan: Plan, task: Task, logs: str = "none", log_dir: Path | None = 
 
     `lockstep` None (auto): lockstep when the planner is `batch_invariant`. With `lockstep` the
     task's episodes that share their structure (dt, obstacle kinds, an
-    acceleration limit or not) advance together through `engine.simulate_lockstep`, whose runs
-    equal `simulate`'s (tested); a row's `wall_s` is then its group's wall time divided by
+    acceleration limit or not) advance together through `engine.lockstep_metrics`, whose
+    metrics equal `simulate`'s (tested); a row's `wall_s` is then its group's wall time divided by
     the group's size. A group that fails (a SimulationError) is run episode by episode, so
     only the episode at fault gets the `error` outcome. Logs are written from a per-episode
     rerun, which has the full record."""
@@ -135,8 +138,7 @@ def run_task(plan: Plan, task: Task, logs: str = "none", log_dir: Path | None = 
             t0 = time.perf_counter()
             if len(idx) > 1:
                 try:
-                    runs = simulate_lockstep([scns[j] for j in idx], planner,
-                                             breakdown=False)
+                    runs = lockstep_metrics([scns[j] for j in idx], planner)
                 except SimulationError:
                     runs = None
                 if runs is not None:
@@ -151,7 +153,7 @@ def run_task(plan: Plan, task: Task, logs: str = "none", log_dir: Path | None = 
     rows = []
     for ep, scn, (run, error, wall) in zip(eps, scns, results, strict=True):
         rows.append(episode_row(plan, ep, task.grid, task.planner, run, wall, error))
-        failed = run is not None and run.metrics.outcome != "reached"
+        failed = run is not None and run.outcome != "reached"
         if run is not None and log_dir is not None and (logs == "all" or
                                                          (logs == "failures" and failed)):
             from ..log import write_run
