@@ -1076,13 +1076,12 @@ class _Tally:
 
 
 def _norms(a: FloatArray) -> FloatArray | float:
-    """|a| of each episode's row of `a` (E, 2). One episode (every `simulate`; `a` (2,)): a
-    Python float from math.hypot, because there one numpy call costs more than the
-    arithmetic (benchmarks/engine_bench.py); numpy broadcasts it like the (1,) array it
-    stands for."""
+    """|a| of each episode's row of `a` (E, 2) by numpy's hypot (the C library's), for one
+    episode (every `simulate`; `a` (2,)) as a Python float: an episode gets the same bits
+    alone and in lockstep (Python's math.hypot differs from it in the last bit about once in
+    200 calls). numpy broadcasts the float like the (1,) array it stands for."""
     if a.ndim == 1:
-        x, y = a.tolist()
-        return math.hypot(x, y)
+        return float(np.hypot(a[0], a[1]))
     return np.hypot(a[:, 0], a[:, 1])
 
 

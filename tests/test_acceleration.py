@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzapf_cli.engine import simulate, simulate_lockstep
+from fuzzapf_cli.log.diff import ATOL, RTOL, compare_runs
 from fuzzapf_cli.scenario import Scenario, bundled_scenarios, load_scenario
 
 GOLDEN_DIR = Path(__file__).parent / "golden"
@@ -96,9 +97,11 @@ STILL = [n for n, p in bundled_scenarios().items()
 @pytest.mark.parametrize("name", STILL)
 def test_horizon_zero_reproduces_the_goldens_exactly(name):
     """Without accelerating bodies the prediction horizon changes nothing, bit for bit, and
-    the default (0, the paper) reproduces the traditional and improved goldens bit for bit
-    (test_log's golden test allows rounding; this one does not). The fuzzy goldens are only
-    within rounding of today's runs since the fuzzy engine's sums were reordered."""
+    the default (0, the paper) reproduces the traditional and improved goldens to rounding
+    (`fuzzapf diff`'s tolerance, as test_log's golden test: |F| is numpy's hypot, the same
+    bits alone and in lockstep, since the goldens were written with Python's, which differs
+    in the last bit). The fuzzy goldens are only within rounding of today's runs since the
+    fuzzy engine's sums were reordered."""
     scn = load_scenario(bundled_scenarios()[name])
     far = scn.model_copy(update={"planner": scn.planner.model_copy(
         update={"prediction_horizon": 7.0})})
@@ -110,8 +113,9 @@ def test_horizon_zero_reproduces_the_goldens_exactly(name):
         if planner == "fuzzy":
             continue
         _, want = golden.load(GOLDEN_DIR / f"{name}-{planner}.npz")
-        for field, arr in want.items():
-            assert np.array_equal(got[field], arr), f"{name}/{planner}: {field}"
+        same = compare_runs(want, {f: got[f] for f in want}, ("", ""), rtol=RTOL, atol=ATOL,
+                            names=("golden", "now"))
+        assert same.same, f"{name}/{planner}: {same.problems}"
 
 
 def test_the_crossing_scenarios_differ_by_the_horizon_alone():
