@@ -450,3 +450,24 @@ def test_layer_cake_equals_dense_aggregation_with_ties(ctls: dict[str, Controlle
     dense = (np.minimum(s[:, :, None], o.mu_used).max(axis=1) @ o.grid.weights).T
     np.testing.assert_allclose(cake.area_moment(s), dense, rtol=0, atol=1e-11)
     assert (cake.area_moment(s[::11]) == 0.0).all()
+
+
+@settings(max_examples=80)
+@given(st.lists(st.lists(st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.5, 1.0]),
+                                   st.floats(0.0, 1e-300)), min_size=1, max_size=60),
+                min_size=1, max_size=4).filter(lambda rows: len({len(r) for r in rows}) == 1),
+       st.lists(st.one_of(st.floats(0.0, 1.0), st.floats(0.0, 1e-300),
+                          st.sampled_from([0.0, -0.0, 0.5, 1.0, 5e-324])), min_size=1,
+                max_size=50), st.integers(0, 2**31))
+def test_sorted_rows_rank_is_searchsorted(rows: list[list[float]], queries: list[float],
+                                          seed: int) -> None:
+    """The layer cake's bucketed rank is np.searchsorted (side left) exactly, with ties,
+    zeros, subnormals and queries equal to a value."""
+    from fuzzapf_cli.fuzzy.layer_cake import SortedRows
+
+    table = np.sort(np.array(rows), axis=1)
+    q = np.array(queries + table.ravel().tolist())
+    which = np.random.default_rng(seed).integers(0, len(rows), q.size)
+    got = SortedRows(table).rank(which, q)
+    want = [np.searchsorted(table[r], v) for r, v in zip(which, q, strict=True)]
+    np.testing.assert_array_equal(got, want)

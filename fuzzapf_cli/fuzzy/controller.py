@@ -37,6 +37,9 @@ IntArray = NDArray[np.intp]
 #: Batches are evaluated in chunks of this many points (layer-cake path: a few hundred bytes
 #: of work arrays per point).
 _CHUNK = 4096
+#: From this many points on, the paper's path computes set strengths as rows (one numpy call
+#: per distinct pair of sets, not per rule and point); below, by gathering every rule's.
+_ROWS_MIN = 256
 #: Dense paths: at most this many aggregate samples (chunk × sets × N) at once, 2 MB of float64.
 _DENSE_SAMPLES = 1 << 18
 
@@ -396,25 +399,37 @@ class Controller:
         assert grid is not None
         reduceat, minimum, divide = np.maximum.reduceat, np.minimum, np.divide
 
-        def centroid(fire: FloatArray) -> FloatArray:
-            """Crisp values from the (rules, k) firing strengths. The same algorithm for any
-            k (the strengths are exact whatever the layout: max and min only select)."""
-            s = reduceat(fire if sel is None else fire[sel], starts, axis=0)  # (u, k)
-            if cake is not None:
-                area, moment = cake.area_moment_rows(list(s))
+        def strengths(flat: list[FloatArray]) -> FloatArray:
+            """(u, k) set strengths: each rule's strength gathered, then max per set."""
+            fire = _rows(mfs[0](flat[0]))[cols[0]]
+            for mf, x, col in zip(mfs[1:], flat[1:], cols[1:], strict=True):
+                fire = norm(fire, _rows(mf(x))[col])
+            return reduceat(fire if sel is None else fire[sel], starts, axis=0)
+
+        rule_of = np.arange(cols[0].size) if sel is None else np.arange(cols[0].size)[sel]
+        factored = None
+        if len(mfs) == 2 and norm in (np.minimum, np.maximum):
+            ends = [*starts[1:].tolist(), rule_of.size]
+            factored = _factor_rules([[(int(cols[0][r]), int(cols[1][r]))
+                                       for r in rule_of[a:b]]
+                                      for a, b in zip(starts.tolist(), ends, strict=True)],
+                                     norm)
+
+        def run(flat: list[FloatArray]) -> FloatArray:
+            if factored is not None and flat[0].shape[0] >= _ROWS_MIN:
+                s = factored(_rows(mfs[0](flat[0])), _rows(mfs[1](flat[1])))
             else:
-                area, moment = area_moment(minimum(s.T[:, :, None], mu_used).max(axis=1), grid)
+                s = list(strengths(flat))
+            if cake is not None:
+                area, moment = cake.area_moment_rows(s)
+            else:
+                area, moment = area_moment(minimum(np.stack(s, axis=1)[:, :, None], mu_used)
+                                           .max(axis=1), grid)
             if area.all():  # the usual case; NaN counts as true and propagates
                 return moment / area
             out = np.full(area.shape, fallback)
             divide(moment, area, out=out, where=area != 0.0)
             return out
-
-        def run(flat: list[FloatArray]) -> FloatArray:
-            fire = _rows(mfs[0](flat[0]))[cols[0]]
-            for mf, x, col in zip(mfs[1:], flat[1:], cols[1:], strict=True):
-                fire = norm(fire, _rows(mf(x))[col])
-            return centroid(fire)
         return run
 
     def _fire(self, flat: list[FloatArray]) -> FloatArray:
@@ -569,3 +584,48 @@ def _segment_sums(f: FloatArray, starts: IntArray) -> list[FloatArray]:
     """Per segment [starts[i], starts[i + 1]) of the rows of f, their sum in row order."""
     ends = [*starts[1:].tolist(), f.shape[0]]
     return [_ordered_sum(f[a:b]) for a, b in zip(starts.tolist(), ends, strict=True)]
+
+
+def _factor_rules(segments: list[list[tuple[int, int]]],
+                  norm: Callable[[FloatArray, FloatArray], FloatArray],
+                  ) -> Callable[[FloatArray, FloatArray], list[FloatArray]]:
+    """Strength of each set from two inputs' (sets, k) membership rows, for rules given per
+    set as (row of input 0, row of input 1) pairs: max over the rules of norm(a_i, b_j),
+    computed as max_i norm(a_i, max_j b_j) (or grouped by j, whichever takes fewer calls).
+
+    Exact, bit for bit, for norm min or max: min(a, max(b1, b2)) = max(min(a, b1),
+    min(a, b2)) for all reals (they only select), and NaN propagates either way. (Not for
+    prod: a membership may be negative, e.g. a dsigmf.)"""
+    plan = []
+    for pairs in segments:
+        options = []
+        for side in (0, 1):
+            groups: dict[int, list[int]] = {}
+            for pair in pairs:
+                groups.setdefault(pair[side], []).append(pair[1 - side])
+            cost = sum(len(v) for v in groups.values()) + len(groups)
+            options.append((cost, side, tuple((k, tuple(sorted(set(v))))
+                                              for k, v in sorted(groups.items()))))
+        plan.append(min(options)[1:])
+    maximum = np.maximum
+
+    def strengths(a: FloatArray, b: FloatArray) -> list[FloatArray]:
+        inputs = (a, b)
+        memo: dict[tuple[int, tuple[int, ...]], FloatArray] = {}
+        out = []
+        for side, groups in plan:
+            outer, inner = inputs[side], inputs[1 - side]
+            acc = None
+            for o, ins in groups:
+                m = memo.get((side, ins))
+                if m is None:
+                    m = inner[ins[0]]
+                    for j in ins[1:]:
+                        m = maximum(m, inner[j])
+                    memo[(side, ins)] = m
+                v = norm(outer[o], m)
+                acc = v if acc is None else maximum(acc, v)
+            assert acc is not None
+            out.append(acc)
+        return out
+    return strengths

@@ -1,8 +1,9 @@
 """Exact centroid of a min-max aggregate from sorted envelope tables (the layer-cake identity).
 
 For Mamdani inference with min implication and max aggregation, the area and moment of the
-sampled aggregate are read from tables built once per output variable, in O(u log N) per point
-instead of O(u·N) (u used output sets, N samples). Equal to the direct sums up to rounding.
+sampled aggregate are read from tables built once per output variable, in O(u) lookups per
+point instead of O(u·N) sums (u used output sets, N samples). Equal to the direct sums up to
+rounding.
 
 Every step is elementwise over points (a sorting network of minimum/maximum, one lookup per
 query, sums in a fixed order), so a point's result does not depend on which other points are
@@ -18,11 +19,77 @@ import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
+IntArray = NDArray[np.int64]
+
+
+class SortedRows:
+    """rank(row, c) = the number of values of a sorted row below c, exactly, for many queries
+    at once: ``np.searchsorted`` without its binary search.
+
+    Bucket b of a row holds its values whose IEEE bit pattern (monotone in the value for
+    c >= 0) shifted right by ``shift`` is b: a table gives the count below each bucket, so
+    rank = that count + the number of the bucket's own values below c. Buckets are fine enough
+    that most hold at most one value (one comparison); the few queries that land in a fuller
+    one take a short branch-free binary search inside it. Exact for every c, NaN included
+    (any rank then; the callers' arithmetic turns it into NaN).
+    """
+
+    __slots__ = ("_b0", "_count", "_first", "_last", "_n", "_nb", "_rows", "_shift",
+                 "_steps")
+
+    #: Budget of bucket-table entries (int32), over all rows.
+    MAX_BUCKETS = 1 << 18
+
+    def __init__(self, rows: FloatArray) -> None:
+        n_rows, n = rows.shape
+        self._n = n
+        pos = rows[rows > 0]
+        lo_exp = math.frexp(float(pos.min()))[1] - 1 if pos.size else -1
+        hi = float(rows.max(initial=0.0))
+        hi_exp = max(math.frexp(hi)[1], lo_exp + 1) if hi > 0 else lo_exp + 1
+        octaves = hi_exp - lo_exp
+        mant = int(np.clip(np.floor(np.log2(self.MAX_BUCKETS / (n_rows * octaves))), 0, 20))
+        self._shift = 52 - mant
+        self._b0 = int(np.float64(2.0 ** lo_exp).view(np.int64))
+        self._nb = nb = (octaves << mant) + 1  # bucket 0: everything below 2**lo_exp
+        # bucket j >= 1 starts at bit pattern b0 + (j − 1)·2^shift
+        starts = self._b0 + (np.arange(nb - 1, dtype=np.int64) << self._shift)
+        bits = np.ascontiguousarray(rows).view(np.int64)  # values >= 0 (or -0.0: below all)
+        below = np.zeros((n_rows, nb + 1), dtype=np.int64)
+        for i in range(n_rows):
+            below[i, 1:nb] = np.searchsorted(bits[i], starts)
+        below[:, nb] = n
+        # row i's values then a sentinel: row r of a query reads _rows[r * (n + 1) + j]
+        self._rows = np.concatenate([rows, np.full((n_rows, 1), np.inf)], axis=1).ravel()
+        self._first = below[:, :nb].ravel().astype(np.int32)  # count below each bucket
+        self._last = below[:, 1:].ravel().astype(np.int32)  # ... and below the next one
+        width = int((below[:, 1:] - below[:, :-1]).max(initial=0))
+        self._steps = max(0, width - 1).bit_length()  # halvings of the fullest bucket
+
+    def rank(self, row: IntArray, c: FloatArray) -> IntArray:
+        """Number of values of row `row[q]` below `c[q]`, for each query q (c >= 0 or NaN)."""
+        c = c + 0.0  # -0.0 -> +0.0: its sign bit would make the bit pattern negative
+        b = (c.view(np.int64) - self._b0) >> self._shift
+        b = np.minimum(np.maximum(b + 1, 0), self._nb - 1)  # bucket 0: below 2**lo_exp
+        at = row * self._nb + b
+        lo = self._first[at].astype(np.int64)
+        base = row * (self._n + 1)
+        r = lo + (self._rows[base + lo] < c)
+        width = self._last[at] - lo
+        full = np.flatnonzero(width > 1)
+        if full.size:  # lower bound inside the bucket [lo, lo + width)
+            cf, bf = c[full], base[full]
+            start, size = lo[full], width[full]
+            for _ in range(self._steps):
+                half = size >> 1
+                start = np.where(self._rows[bf + start + half] < cf, start + half, start)
+                size = size - half
+            r[full] = start + (self._rows[bf + start] < cf)
+        return r
 
 
 class LayerCake:
-    """Area and moment of the sampled aggregate max_s min(w_s, μ_s(y_i)) in O(u log N) per point.
+    """Area and moment of the sampled aggregate max_s min(w_s, μ_s(y_i)) in O(u) lookups.
 
     Layer-cake identity: with the strengths sorted w_(1) ≥ … ≥ w_(u), w_(u+1) = 0, and S_j the
     sets of the j largest, agg_i = Σ_j [min(G_j(i), w_(j)) − min(G_j(i), w_(j+1))], where
@@ -35,7 +102,8 @@ class LayerCake:
     0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
     """
 
-    __slots__ = ("_key_list", "_keys", "_network", "_tab", "_tab_list", "_u")
+    __slots__ = ("_env_lists", "_network", "_qa", "_qm", "_ra", "_rank", "_rm", "_tab_list",
+                 "_u", "_width")
 
     #: Up to this many points are evaluated one by one in Python floats (a few numpy calls
     #: cost more than the arithmetic); the same IEEE operations in the same order, so the
@@ -55,20 +123,21 @@ class LayerCake:
         g = np.take_along_axis(env, order, axis=1)
         w = weights[order]  # (M, N, 2): area and moment weights in envelope order
         # H_S(c) = Q_S(r) + c·R_S(r), r = number of envelope values below c: Q is the prefix
-        # sum of W·g, R the suffix sum of W. One row per (envelope, r), so a lookup is a
-        # single gather; row r_global + mask, with r_global the position in the key array.
+        # sum of W·g, R the suffix sum of W. One row per (envelope, r): envelope S (mask
+        # m = 1 … 2^u − 1) at r is row (m − 1)(N + 1) + r.
         q = np.zeros((len(masks), n + 1, 2))
         q[:, 1:] = np.cumsum(w * g[:, :, None], axis=1)
         p = np.zeros_like(q)
         p[:, 1:] = np.cumsum(w, axis=1)
         r_suffix = p[:, n:] - p
         tab = np.concatenate([q, r_suffix], axis=2).reshape(-1, 4)
-        self._tab = np.concatenate([np.zeros((1, 4)), tab])  # a dummy row: mask m >= 1
-        # one sorted key array for all envelopes: 2·mask + g keeps segments apart (0 <= g <= 1)
-        self._keys = (2.0 * masks[:, None] + g).ravel()
-        self._key_list: list[float] = self._keys.tolist()
+        # one contiguous column each: four 1-d gathers beat one gather of 4-wide rows
+        self._qa, self._qm, self._ra, self._rm = (np.ascontiguousarray(col) for col in tab.T)
+        self._width = n + 1
+        self._rank = SortedRows(g)
+        self._env_lists: list[list[float]] = g.tolist()
         self._tab_list: list[tuple[float, float, float, float]] = [
-            tuple(r) for r in self._tab.tolist()]
+            tuple(r) for r in tab.tolist()]
         # compare-exchange pairs of an insertion sorting network (descending)
         self._network = tuple((j - 1, j) for i in range(1, u) for j in range(i, 0, -1))
 
@@ -92,31 +161,38 @@ class LayerCake:
             cols = [v.tolist() for v in vals]
             return np.array([self._point([col[i] for col in cols]) for i in range(k)],
                             dtype=np.float64).reshape(k, 2).T
-        bits = [np.full(k, 1 << s, dtype=np.intp) for s in range(u)]
+        bits = [np.full(k, s, dtype=np.int64) for s in range(u)]  # set index, then mask
         for a, b in self._network:  # after it, vals[0] >= vals[1] >= ... (NaN: all NaN)
             va, vb = vals[a], vals[b]
             swap = va < vb
             vals[a], vals[b] = np.maximum(va, vb), np.minimum(va, vb)
             ba, bb = bits[a], bits[b]
             bits[a], bits[b] = np.where(swap, bb, ba), np.where(swap, ba, bb)
-        masks = [bits[0]]
+        masks = [np.left_shift(1, bits[0])]
         for s in range(1, u):
-            masks.append(masks[-1] | bits[s])
+            masks.append(masks[-1] | np.left_shift(1, bits[s]))
         # queries: S_j at its upper end w_(j) (j = 1..u) and at its lower end w_(j+1)
         # (j = 1..u−1; H(0) = 0 for j = u)
         c = np.empty((2 * u - 1, k))
-        m = np.empty((2 * u - 1, k), dtype=np.intp)
-        c[:u], m[:u] = vals, masks
+        env = np.empty((2 * u - 1, k), dtype=np.int64)  # envelope row: mask − 1
+        c[:u], env[:u] = vals, masks
         if u > 1:
-            c[u:], m[u:] = vals[1:], masks[:-1]
-        t = self._tab[np.searchsorted(self._keys, (2.0 * m + c).ravel()) + m.ravel()]
-        h = (t[:, :2] + c.reshape(-1, 1) * t[:, 2:]).reshape(2 * u - 1, k, 2)
-        total = h[0] - h[u] if u > 1 else h[0]
-        for j in range(1, u - 1):  # layer j: H_j(w_(j)) − H_j(w_(j+1)), in order
+            c[u:], env[u:] = vals[1:], masks[:-1]
+        env -= 1
+        cf, ef = c.ravel(), env.ravel()
+        at = ef * self._width + self._rank.rank(ef, cf)
+        return np.stack([self._sum_layers((self._qa[at] + cf * self._ra[at]).reshape(-1, k)),
+                         self._sum_layers((self._qm[at] + cf * self._rm[at]).reshape(-1, k))])
+
+    def _sum_layers(self, h: FloatArray) -> FloatArray:
+        """Σ_j [H_j(w_(j)) − H_j(w_(j+1))] from the (2u − 1, k) queried H, in layer order."""
+        u = self._u
+        if u == 1:
+            return h[0]
+        total = h[0] - h[u]
+        for j in range(1, u - 1):
             total = total + (h[j] - h[u + j])
-        if u > 1:
-            total = total + h[u - 1]
-        return total.T
+        return total + h[u - 1]
 
     def _point(self, w: list[float]) -> tuple[float, float]:
         """`area_moment_rows` for one point in Python floats: the same lookups and the same
@@ -131,10 +207,10 @@ class LayerCake:
         for s in idx:
             m |= 1 << s
             masks.append(m)
-        keys, tab = self._key_list, self._tab_list
+        envs, tab, width = self._env_lists, self._tab_list, self._width
 
         def h(mask: int, c: float) -> tuple[float, float]:
-            qa, qm, ra, rm = tab[bisect_left(keys, 2.0 * mask + c) + mask]
+            qa, qm, ra, rm = tab[(mask - 1) * width + bisect_left(envs[mask - 1], c)]
             return qa + c * ra, qm + c * rm
 
         if u == 1:
