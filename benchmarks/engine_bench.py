@@ -2,11 +2,14 @@
 
 The floor is a loop doing only the traditional force sum and a position update with plain
 numpy (no records, no detectors). Goals at 10 obstacles: traditional >= 0.5x the floor, fuzzy
->= 0.25x; cost growing linearly with the number of obstacles. Walls, polygons and maps
+>= 0.25x; cost growing linearly with the number of obstacles. The baseline planners beside
+the traditional one, same run: DWA >= 0.25x its single-episode steps/s and >= 0.5x its
+episode-steps/s in lockstep, ORCA >= 0.5x per step. Walls, polygons and maps
 beside discs: a polygon of 8 vertices costs no more than 2 discs, a 384 × 384 map no more
 than 10 discs, and loading (distance field of) a 2000 × 2000 map takes at most 1 s.
 
     python benchmarks/engine_bench.py [--steps 2000] [--base REF] [--shapes-only]
+    python benchmarks/engine_bench.py --only baselines
 
 `--base REF` also measures the package as it is at git revision REF (extracted with
 `git archive` into a temporary directory and imported beside this one as `fuzzapf_cli_base`)
@@ -19,6 +22,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import io
+import math
 import subprocess
 import sys
 import tarfile
@@ -227,9 +231,14 @@ def main() -> None:
     ap.add_argument("--base", metavar="REF", help="also measure the package at git REF")
     ap.add_argument("--shapes-only", action="store_true",
                     help="only the walls/polygons/maps section")
+    ap.add_argument("--only", choices=["baselines"],
+                    help="measure only this part (the baseline planners)")
     args = ap.parse_args()
     steps = args.steps
     now = load("fuzzapf_cli")
+    if args.only == "baselines":
+        baselines_report(now, steps)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         base = base_package(args.base, tmp) if args.base else None
         table = Table(now, base)
@@ -238,6 +247,7 @@ def main() -> None:
         shapes_report(now, steps, base)
         if not args.shapes_only:
             robots_report(now, steps)
+            baselines_report(now, steps)
     if base is not None and table.worst[1]:
         ratio, label = table.worst
         print(f"speed now/base: worst {ratio:.2f} ({label}); above 1 is faster")
@@ -395,6 +405,74 @@ def shapes_report(pkg: SimpleNamespace, steps: int, base: SimpleNamespace | None
           "(map/10 discs <= 1)")
     print(f"map loading (2000 x 2000 PGM, read + distance field), best of 3: "
           f"{map_load_seconds(pkg):.2f} s (goal <= 1 s)")
+
+
+def lockstep_scenes(pkg: SimpleNamespace, n: int) -> list[Any]:
+    """n corridors like `corridor`'s, each obstacle moved by up to 2 units along the path and
+    4 across it and drifting at up to 0.3 units/s (seeded): the episodes of a sweep."""
+    rng = np.random.default_rng(5)
+    out = []
+    for _ in range(n):
+        obs = [{"position": [10.0 + 8.0 * i + float(rng.uniform(-2, 2)),
+                             float(rng.uniform(-4, 4))],
+                "velocity": [float(rng.uniform(-0.3, 0.3)), float(rng.uniform(-0.3, 0.3))]}
+               for i in range(10)]
+        out.append(pkg.scenario.Scenario.model_validate({
+            "robot": {"start": [0, 0], "velocity": [0.5, 0.0]},
+            "goal": {"position": [100.0, 0.0]}, "obstacles": obs,
+            "sim": {"max_steps": 3000}}))
+    return out
+
+
+def lockstep_rate(pkg: SimpleNamespace, scns: list[Any], planner: str) -> float:
+    """Episode-steps/s of the whole engine advancing `scns` in lockstep as a sweep does
+    (metrics only: `breakdown=False`)."""
+    t0 = time.perf_counter()
+    runs = pkg.engine.simulate_lockstep(scns, planner, breakdown=False)
+    return sum(r.metrics.steps for r in runs) / (time.perf_counter() - t0)
+
+
+def baselines_report(pkg: SimpleNamespace, steps: int) -> None:
+    """ORCA and DWA beside the APF planners at 10 obstacles (this package only), measured
+    alternately in the same run, and DWA in lockstep beside the traditional planner."""
+    try:
+        import pyrvo  # type: ignore[import-not-found]  # noqa: F401
+        planners = ("traditional", "improved", "fuzzy", "orca", "dwa")
+    except ImportError:
+        print("(pyrvo not installed: orca left out; pip install '.[baselines]')")
+        planners = ("traditional", "improved", "fuzzy", "dwa")
+    print("baseline planners, 10 obstacles, one episode, steps/s (x traditional, best of 3, "
+          "alternated):")
+    print(f"{'scene':>24} " + " ".join(f"{p:>18}" for p in planners))
+    scenes = {"10 far": scenario(pkg, 10, steps), "10 near": scenario(pkg, 10, steps, True),
+              "typical (corridor)": corridor(pkg)}
+    worst: dict[str, float] = {}
+    for name, scn in scenes.items():
+        best = dict.fromkeys(planners, 0.0)
+        for _ in range(3):
+            for p in planners:
+                best[p] = max(best[p], run_rate(pkg, scn, p, 1))
+        tr = best["traditional"]
+        cells = [f"{best[p]:>9,.0f} ({best[p] / tr:4.2f}x)" for p in planners]
+        print(f"{name:>24} " + " ".join(f"{c:>18}" for c in cells))
+        for p in ("orca", "dwa"):
+            if p in best:
+                worst[p] = min(worst.get(p, math.inf), best[p] / tr)
+    n = 200
+    scns = lockstep_scenes(pkg, n)
+    lock = {"traditional": 0.0, "dwa": 0.0}
+    for _ in range(2):
+        for p in lock:
+            lock[p] = max(lock[p], lockstep_rate(pkg, scns, p))
+    ratio = lock["dwa"] / lock["traditional"]
+    print(f"lockstep, {n} drifting corridors of 10 obstacles (whole engine, metrics only), "
+          f"episode-steps/s: traditional {lock['traditional']:,.0f}, dwa {lock['dwa']:,.0f} "
+          f"({ratio:.2f}x)")
+    goals = [f"dwa single episode worst {worst['dwa']:.2f}x (>= 0.25)",
+             f"dwa lockstep {ratio:.2f}x (>= 0.5)"]
+    if "orca" in worst:
+        goals.append(f"orca worst {worst['orca']:.2f}x (>= 0.5)")
+    print("goals against traditional: " + ", ".join(goals))
 
 
 if __name__ == "__main__":

@@ -85,6 +85,39 @@ def test_dwa_broadcasts_over_episodes():
         np.testing.assert_allclose(both.gap[i], d.gap, rtol=1e-12)
 
 
+@settings(max_examples=200, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 6), accel=st.booleans(),
+       episodes=st.integers(1, 4))
+def test_dwa_leaves_out_only_obstacles_that_change_nothing(seed, k, accel, episodes):
+    """The obstacles DWA culls (too far to matter within the horizon) change no decision:
+    the same bits as with every obstacle kept, alone and in a batch."""
+    import dataclasses
+
+    from fuzzapf_cli.planners import Motion
+    from fuzzapf_cli.planners.dwa import predict, setting_of
+
+    rng = np.random.default_rng(seed)
+    e = episodes
+    x = rng.uniform(-1, 1, (e, 2))
+    world = World(x, rng.uniform(-0.3, 0.3, (e, 2)), rng.uniform(3, 10, (e, 2)),
+                  np.zeros((e, 2)), x[:, None, :] + rng.uniform(-6, 6, (e, k, 2)),
+                  rng.uniform(-0.5, 0.5, (e, k, 2)), Disc(rng.uniform(0.2, 1.0, (e, k))),
+                  np.full((e, k), 2.0), np.full(e, 0.5),
+                  motion=Motion(0.1, np.full(e, 0.5), np.full(e, math.inf),
+                                np.full(e, 0.3) if accel else None, np.ones(e)))
+    grid = unit_disc_grid(4, 24)
+    st_ = setting_of(world, 1.0, 2.0, grid)
+    every = dataclasses.replace(st_, near_b=np.full_like(st_.near_b, np.inf))
+    cand = dynamic_window(world.v, st_.v_max, st_.reach, grid)
+    rel = x[:, None, :] - world.obs_pos
+    rho = world.shape.clearance(rel, world.robot_radius)[0]
+    culled = predict(cand, rel, rho, world.obs_vel, world.shape, st_, 2.0, world.robot_radius)
+    kept = predict(cand, rel, rho, world.obs_vel, world.shape, every, 2.0, world.robot_radius)
+    np.testing.assert_array_equal(culled[0], kept[0])
+    first = [np.full(cand.shape[:2], np.inf) if f is None else f for f in (culled[1], kept[1])]
+    np.testing.assert_array_equal(*first)
+
+
 # ---------------------------------------------------------------- both, in the engine
 
 
@@ -148,6 +181,29 @@ def test_lockstep_equals_each_episode_alone():
             alone = simulate(scn, planner)
             assert run.metrics == alone.metrics, planner
             np.testing.assert_array_equal(run.record.robot, alone.record.robot)
+
+
+def test_dwa_is_batch_invariant_bit_for_bit():
+    """DWA says it is batch-invariant (sweeps then run it in lockstep): 60 random episodes
+    (discs, and polygons) advanced together in groups of one structure give every episode
+    its own run, every array bit for bit."""
+    from fuzzapf_cli.randomized import random_scenario
+
+    kinds = ("crossing", "head_on", "static_clutter", "moving_target", "random_polygons")
+    groups: dict[tuple[str, int], list[Scenario]] = {}
+    for kind in kinds:
+        for seed in range(12):
+            s = random_scenario(kind, seed)
+            groups.setdefault((kind, len(s.obstacles)), []).append(s)
+    scns = [s for g in groups.values() for s in g]
+    planner = make_planner(scns[0].planner, "dwa")
+    assert planner.batch_invariant
+    for group in groups.values():
+        for scn, run in zip(group, simulate_lockstep(group, planner), strict=True):
+            alone = simulate(scn, planner)
+            assert run.metrics == alone.metrics
+            for name, want in alone.record.arrays().items():
+                np.testing.assert_array_equal(getattr(run.record, name), want, err_msg=name)
 
 
 def test_orca_without_pyrvo_says_what_to_install(monkeypatch):

@@ -87,6 +87,7 @@ class OrcaSolver:
         self.discs, self.k = discs, k
         self._set: tuple[float, float, float, list[float]] | None = None
         self._vel: list[list[float]] | None = None  # obstacle velocities RVO2 holds
+        self._pos: list[list[float]] | None = None  # obstacle positions last written
 
     def configure(self, robot_radius: float, disc_radius: FloatArray, max_speed: float,
                   m: float) -> None:
@@ -113,8 +114,18 @@ class OrcaSolver:
         sim.set_agent_position(0, (float(x[0]), float(x[1])))
         sim.set_agent_velocity(0, (float(v[0]), float(v[1])))
         sim.set_agent_pref_velocity(0, (float(v_pref[0]), float(v_pref[1])))
-        for i, p in enumerate(disc_pos.tolist()):
-            sim.set_agent_position(i + 1, p)
+        pos, last, held = disc_pos.tolist(), self._pos, self._vel
+        if last is None or held is None:
+            for i, p in enumerate(pos):
+                sim.set_agent_position(i + 1, p)
+        else:
+            # RVO2 moved each obstacle agent by the velocity it held in the last step: one
+            # that held none is still where it was written, and needs writing only if the
+            # script moved it since
+            for i, p in enumerate(pos):
+                if p != last[i] or held[i] != [0.0, 0.0]:
+                    sim.set_agent_position(i + 1, p)
+        self._pos = pos
         vel = disc_vel.tolist()
         # After a step RVO2 holds each obstacle's velocity as its new one, which is its
         # preferred one (it has no neighbours): only a changed script needs writing.
@@ -214,6 +225,13 @@ def _state_key(*arrays: FloatArray) -> bytes:
     return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)
 
 
+def _state_keys(*arrays: FloatArray) -> list[bytes]:
+    """`_state_key` of every row of arrays with a leading row axis, in one concatenation."""
+    n = len(arrays[0])
+    flat = np.concatenate([np.reshape(a, (n, -1)) for a in arrays], axis=1)
+    return list(map(bytes, flat))
+
+
 def _still(vel: FloatArray, straight: list[int]) -> None:
     """RVO2's polygon obstacles are static: a straight-edged obstacle that moves is an error."""
     moving = [i for i in straight if vel[i].any()]
@@ -287,18 +305,33 @@ class OrcaPlanner(Planner):
         # the rows of a lockstep call are episodes, each with its own limits; the rows of a
         # record are one episode's steps
         per_episode = rows > 1 and np.size(mo.speed) == rows
-        goal_rows = goal if w.goal.ndim == 2 else np.broadcast_to(w.goal, x.shape)
+        keys: list[bytes | None] = [None] * rows
+        if details and rows > 1 and not per_episode and obs.ndim == obs_vel.ndim == 3:
+            # a record's rows (one episode): one setting, the hot path's decisions looked up
+            # for all rows at once; only the rows it did not decide are asked of RVO2
+            m = _at(mo.m, 0)
+            solver = self._solver(w, 0, discs, polys, m)
+            if polys:
+                _still(obs_vel.any(axis=0), [i for i, _, _ in polys])
+            speed, cap = _at(mo.speed, 0), _at(mo.max_speed, 0)
+            tag = _setting_key(_at(w.robot_radius, 0), np.asarray(radii[0], dtype=float),
+                               speed if math.isinf(cap) else cap, m, speed, solver)
+            keys = [tag + key for key in _state_keys(x, v, goal, obs, obs_vel)]
         for r in range(rows):
+            if keys[r] is not None:
+                hit = self._memo.get(keys[r])  # type: ignore[arg-type]
+                if hit is not None:
+                    out[r], lines[r], neigh[r] = hit  # type: ignore[index]
+                    continue
             e = r if per_episode else 0
             m = _at(mo.m, e)
             solver = self._solver(w, r if w.obs_pos.ndim == 3 else 0, discs, polys, m)
             speed, cap = _at(mo.speed, e), _at(mo.max_speed, e)
             setting = (_at(w.robot_radius, e), np.asarray(radii[r], dtype=float),
                        speed if math.isinf(cap) else cap, m)
-            if details:
-                key = _setting_key(*setting, speed, solver) + _state_key(
-                    x[r], v[r], goal_rows[r], obs[r], obs_vel[r])
-                hit = self._memo.get(key)
+            if details and keys[r] is None:
+                hit = self._memo.get(_setting_key(*setting, speed, solver) + _state_key(
+                    x[r], v[r], goal[r], obs[r], obs_vel[r]))
                 if hit is not None:
                     out[r], lines[r], neigh[r] = hit  # type: ignore[index]
                     continue
@@ -333,11 +366,14 @@ class OrcaPlanner(Planner):
             _still(w.obs_vel, straight)
         solver.configure(*setting)  # (nothing to write unless another call changed it)
         pref = preferred_velocity(w.x, w.goal, speed, mo.dt)  # type: ignore[union-attr]
-        v = solver.velocity(w.x, w.v, pref, w.obs_pos[discs], w.obs_vel[discs])
+        every = len(discs) == len(w.obs_pos)  # all discs (in order): no gather needed
+        v = solver.velocity(w.x, w.v, pref, w.obs_pos if every else w.obs_pos[discs],
+                            w.obs_vel if every else w.obs_vel[discs])
         # The decision is a pure function of the state: kept for `forces`, which asks for
-        # the same states again when the record is made, instead of asking RVO2 twice.
-        self._memo[tag + _state_key(w.x, w.v, w.goal, w.obs_pos, w.obs_vel)] = (
-            v, *solver.details())
+        # the same states again when the record is made, instead of asking RVO2 twice
+        # (the key's bytes are `_state_key`'s, in one concatenation).
+        key = np.concatenate((w.x, w.v, w.goal, w.obs_pos.ravel(), w.obs_vel.ravel()))
+        self._memo[tag + key.tobytes()] = (v, *solver.details())
         return v
 
     def resultant(self, w: World) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
