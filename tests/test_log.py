@@ -38,7 +38,6 @@ from fuzzapf_cli.log import (
 from fuzzapf_cli.log.diff import ATOL as ATOL_DEFAULT
 from fuzzapf_cli.log.diff import RTOL as RTOL_DEFAULT
 from fuzzapf_cli.log.diff import compare_runs
-from fuzzapf_cli.planners import planner_names
 from fuzzapf_cli.scenario import (
     bundled_scenarios,
     load_scenario,
@@ -483,9 +482,10 @@ def golden_failure(meta: dict[str, Any], want: dict[str, np.ndarray], run: Run,
     return "; ".join(problems)
 
 
-# every planner that runs the scenario (its expect is null where it refuses it: orca on maps)
-GOLDEN_CASES = [(s, p) for s, f in bundled_scenarios().items() for p in planner_names()
-                if load_scenario(f).expect.outcomes()[p] is not None]
+# every planner that runs the scenario (its expect is null where it refuses it: orca on
+# maps), and the escape variants its expect: names
+GOLDEN_CASES = [(s, p) for s, f in bundled_scenarios().items()
+                for p in golden.golden_planners(load_scenario(f))]
 
 
 @pytest.mark.parametrize(("scenario", "planner"), GOLDEN_CASES,
@@ -522,8 +522,9 @@ def test_no_stale_golden_files_and_small_total() -> None:
     wanted = {golden.golden_path(s, p).name for s, p in GOLDEN_CASES}
     present = {p.name for p in GOLDEN_DIR.glob("*.npz")}
     assert present - wanted == set(), f"stale golden files; run `{golden.COMMAND}`"
-    # five planners (orca and dwa added 0.34 MB) on every bundled scenario
-    assert sum(p.stat().st_size for p in GOLDEN_DIR.glob("*.npz")) < 2_500_000
+    # five planners (orca and dwa added 0.34 MB) on every bundled scenario, and the escape
+    # variants expect: names (0.33 MB for u_trap, local_minimum and dead_end_map)
+    assert sum(p.stat().st_size for p in GOLDEN_DIR.glob("*.npz")) < 3_000_000
 
 
 def _foreign_log(path: Path, fmt: str, summary: bytes) -> Path:

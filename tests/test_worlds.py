@@ -201,6 +201,33 @@ def test_random_walk_repeats_bit_for_bit() -> None:
                               a.record.robot[:200])
 
 
+DIFF_DRIVE = "kinematics: {model: diff_drive, max_omega: 0.3, max_accel: 0.25}"
+
+
+@pytest.mark.parametrize(("name", "robot", "want"), [
+    ("u_trap", "robot: {start: [0, 0], velocity: [0.5, 0.0], radius: 0.5}",
+     {"fuzzy": "stuck", "fuzzy+wall_follow": "reached", "fuzzy+virtual_goal": "reached"}),
+    ("dead_end_map", "robot: {start: [15, 30], velocity: [0.5, 0.0], radius: 1.5}",
+     {"fuzzy": "stuck", "fuzzy+wall_follow": "reached"}),
+])
+def test_escapes_steer_a_differential_drive_robot(name, robot, want) -> None:
+    """The escapes choose a direction; on a differential-drive robot the heading controller
+    follows it within the turning and acceleration limits, and the measured outcomes hold:
+    the paper's method stuck, wall following out of the trap (a polygon U and a map's dead
+    end)."""
+    path = bundled_dir() / f"{name}.yaml"
+    text = path.read_text()
+    assert robot in text
+    scn = parse_scenario(text.replace(robot, robot[:-1] + ", " + DIFF_DRIVE + "}"), str(path))
+    for planner, outcome in want.items():
+        run = simulate(scn, planner)
+        assert run.metrics.outcome == outcome, planner
+        turn = np.abs(np.diff(np.unwrap(run.record.heading))) / scn.sim.dt
+        assert turn.max() <= 0.3 * (1 + 1e-9), planner
+        speed = np.hypot(*run.record.robot_vel.T)
+        assert np.all(np.diff(speed) <= 0.25 * scn.sim.dt * (1 + 1e-9) + 1e-12), planner
+
+
 def test_sweeps_draw_walls_and_compare_escape_variants(tmp_path: Path) -> None:
     from fuzzapf_cli.sweep.spec import SweepSpec
 

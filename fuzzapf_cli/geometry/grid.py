@@ -264,7 +264,12 @@ class Grid(Shape):
         return np.array([np.hypot(corners[:, 0], corners[:, 1]).max()])
 
     def take(self, index):  # type: ignore[no-untyped-def]
-        if np.atleast_1d(index).tolist() != [0]:
+        picked = np.atleast_1d(index).tolist()
+        if not picked:  # none of the obstacles (a planner's nearby subset): no bodies
+            from .disc import Disc
+
+            return Disc(np.zeros(0))
+        if picked != [0] and picked != [True]:
             raise IndexError(index)
         return self
 

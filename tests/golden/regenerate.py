@@ -38,6 +38,15 @@ def golden_path(scenario: str, planner: str) -> Path:
     return HERE / f"{scenario}-{planner}.npz"
 
 
+def golden_planners(scn: Scenario) -> list[str]:
+    """The planners with a golden file for `scn`: every registered planner that runs it
+    (its expect is null where it refuses it: orca on a map), then the escape variants its
+    expect: block names (fuzzy+wall_follow)."""
+    outcomes = scn.expect.outcomes()
+    return list(dict.fromkeys(p for p in [*planner_names(), *outcomes]
+                              if outcomes.get(p) is not None))
+
+
 def scenario_hash(scn: Scenario) -> str:
     """Hash of the resolved scenario, to tell "the scenario changed" from "the model did"."""
     text = json.dumps(scn.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
@@ -106,9 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     changed = 0
     for name, scn_path in bundled_scenarios().items():
         scn = load_scenario(scn_path)
-        for planner in planner_names():
-            if scn.expect.outcomes()[planner] is None:
-                continue  # a planner that refuses the scenario (orca on a map)
+        for planner in golden_planners(scn):
             run = simulate(scn, planner)
             path = golden_path(name, planner)
             wanted.add(path)
