@@ -574,7 +574,9 @@ def test_inspect_ignores_other_tools_summaries(tmp_path: Path) -> None:
 # Float texts: the fast converter must write exactly what json.dumps (float.__repr__) writes,
 # or logs would change bytes with the converter and the reader's round trip could break.
 _EDGES = [0.0, -0.0, 1e-4, np.nextafter(1e-4, 0.0), -np.nextafter(1e-4, 0.0), 5e-324, 1e16,
-          np.nextafter(1e16, 0.0), 1e15, 2.0**53, 1.7976931348623157e308, 0.1, 1e-17]
+          np.nextafter(1e16, 0.0), 1e15, 2.0**53, 1.7976931348623157e308, 0.1, 1e-17,
+          1e-5, -1e-5, np.nextafter(1e-5, 0.0), 1e-9, np.nextafter(1e-9, 0.0), 1.5e-7, 1e-6,
+          -2.5e-8, 1.2345e-5]
 
 
 @given(st.lists(st.floats(allow_nan=False, allow_infinity=False), max_size=50))
@@ -598,6 +600,25 @@ def test_float_texts_of_random_bits() -> None:
     scaled = rng.normal(size=100_000) * 10.0 ** rng.integers(-25, 25, 100_000)
     for v in (values, scaled):
         assert float_texts(v) == [repr(x).encode() for x in v.tolist()]
+
+
+def test_numbers_share_texts_of_constant_and_equal_columns() -> None:
+    """A column constant over the block is converted once and columns equal bit for bit
+    share texts; -0.0 and 0.0 stay apart (their texts differ)."""
+    from fuzzapf_cli.log.serializer import Numbers
+
+    rng = np.random.default_rng(3)
+    rows = 50
+    varying = rng.normal(size=rows) * 1e-5
+    cols = [varying, np.full(rows, 2.5), varying.copy(), np.zeros(rows),
+            np.where(np.arange(rows) % 2 == 0, 0.0, -0.0), np.full(rows, -0.0),
+            rng.normal(size=rows)]
+    numbers = Numbers()
+    keys = [numbers.add(c) for c in cols]
+    for lo, hi in ((0, rows), (10, 11), (5, 5), (0, 30)):
+        numbers.block(lo, hi)
+        for key, c in zip(keys, cols, strict=True):
+            assert numbers.text(key) == [repr(x).encode() for x in c[lo:hi].tolist()]
 
 
 def _foreign_mcap(path: Path) -> Path:

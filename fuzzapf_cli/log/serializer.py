@@ -29,26 +29,44 @@ _HOLE = re.compile(r'"\\u0000(\d+)\\u0000"')
 
 Key = tuple[int, tuple[int, ...], tuple[int, ...]]
 
-# Below this magnitude Python's repr switches to exponent notation (1e-05) where orjson
-# writes 0.00001; at or above 1e16 both use it. Numbers in these ranges take repr's text.
-_TINY, _HUGE = 1e-4, 1e16
+# orjson (Ryu) finds the same shortest digits as `float.__repr__`, twenty times faster; only
+# its notation of small numbers differs (checked over random bits in tests/test_log.py):
+# from 1e-9 to 1e-5 its exponent has one digit (`1.5e-7`, repr `1.5e-07`), from 1e-5 to 1e-4
+# it writes a decimal (`0.000015`, repr `1.5e-05`). Elsewhere the texts are the same.
+_PADDED, _DECIMAL, _EXPONENT = 1e-9, 1e-5, 1e-4
+_OPT = orjson.OPT_SERIALIZE_NUMPY
+# `,D` -> `,D.`: the point after the first digit of `0.0000DDD` once `0.0000` is cut
+_POINT = [(b",%s%d" % (sign, d), b",%s%d." % (sign, d)) for sign in (b"", b"-")
+          for d in range(1, 10)]
 
 
 def float_texts(values: np.ndarray) -> list[bytes]:
     """The JSON text of every float in `values`, exactly `float.__repr__`'s (the shortest
     text that round-trips, what json.dumps writes), as bytes.
 
-    orjson (Ryu) finds the same shortest digits twenty times faster than repr; only the
-    notation of very small and very large numbers differs, and those are rare here.
-    """
+    orjson's texts, with those of the numbers from 1e-9 to 1e-4 rewritten in repr's notation
+    by a few text replacements over all of them at once (no float is converted twice)."""
     flat = np.ascontiguousarray(values, dtype=np.float64).ravel()
-    texts = orjson.dumps(flat, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
     if not flat.size:
         return []
+    texts = orjson.dumps(flat, option=_OPT)[1:-1].split(b",")
     mag = np.abs(flat)
-    odd = np.flatnonzero(((mag < _TINY) & (mag > 0.0)) | (mag >= _HUGE))
-    for j, v in zip(odd.tolist(), flat[odd].tolist(), strict=True):
-        texts[j] = repr(v).encode()
+    small = mag < _EXPONENT
+    if not small.any():
+        return texts
+    padded = np.flatnonzero(small & (mag >= _PADDED) & (mag < _DECIMAL))
+    if padded.size:  # d.ddde-7 -> d.ddde-07
+        fixed = orjson.dumps(flat[padded], option=_OPT)[1:-1].replace(b"e-", b"e-0")
+        for j, text in zip(padded.tolist(), fixed.split(b","), strict=True):
+            texts[j] = text
+    decimal = np.flatnonzero(small & (mag >= _DECIMAL))
+    if decimal.size:  # 0.0000ddd -> d.dde-05, 0.0000d -> de-05
+        cut = b"," + orjson.dumps(flat[decimal], option=_OPT)[1:-1].replace(b"0.0000", b"")
+        for digit, pointed in _POINT:
+            cut = cut.replace(digit, pointed)
+        fixed = (cut[1:] + b",").replace(b",", b"e-05,").replace(b".e", b"e")[:-1]
+        for j, text in zip(decimal.tolist(), fixed.split(b","), strict=True):
+            texts[j] = text
     return texts
 
 
@@ -73,13 +91,35 @@ class Numbers:
         return key
 
     def block(self, lo: int, hi: int) -> None:
-        """Convert rows lo:hi of every registered column."""
-        if not self._columns:
-            return
-        texts = float_texts(np.stack([c[lo:hi] for c in self._columns.values()]))
+        """Convert rows lo:hi of every registered column.
+
+        A column constant over the block (a static obstacle, a fixed gain) is converted once;
+        columns equal bit for bit (the same numbers in two arrays) share their texts."""
         rows = hi - lo
-        self._text = {key: texts[j * rows:(j + 1) * rows]
-                      for j, key in enumerate(self._columns)}
+        if not self._columns or rows <= 0:
+            self._text = {key: [] for key in self._columns}
+            return
+        cols = np.stack([c[lo:hi] for c in self._columns.values()])
+        bits = cols.view(np.int64)  # bits, not values: -0.0 and 0.0 have different texts
+        constant = (bits == bits[:, :1]).all(axis=1)
+        # per column: its row in `picked` (the distinct varying columns) or -1 - its constant's
+        source: list[int] = []
+        seen: dict[bytes, int] = {}
+        picked: list[int] = []
+        n_const = 0
+        for j, const in enumerate(constant.tolist()):
+            if const:
+                source.append(-1 - n_const)
+                n_const += 1
+                continue
+            s = seen.setdefault(bits[j].tobytes(), len(picked))
+            if s == len(picked):
+                picked.append(j)
+            source.append(s)
+        texts = float_texts(cols[picked])
+        singles = float_texts(cols[constant, 0])
+        self._text = {key: texts[s * rows:(s + 1) * rows] if s >= 0 else [singles[-1 - s]] * rows
+                      for key, s in zip(self._columns, source, strict=True)}
 
     def text(self, key: Key) -> list[bytes]:
         return self._text[key]
