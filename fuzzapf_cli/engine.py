@@ -128,9 +128,12 @@ class Metrics:
 
 @dataclass
 class Run:
+    """One run: its scenario, the planner's name, the per-step record (None for a run
+    streamed to a sink: `simulate(..., sink=)`) and the metrics."""
+
     scenario: Scenario
     planner: str
-    record: Record
+    record: Record | None
     metrics: Metrics
 
 
@@ -659,8 +662,9 @@ def _tol(eps: Episodes, e: int) -> float:
 
 
 class _Buffers:
-    """Rows of the record, (steps, E, ...) for all episodes; grown by doubling, so memory
-    follows the steps taken, not max_steps."""
+    """Rows of the record, (steps, E, ...) for all episodes. In memory (no stream) they grow
+    by doubling, so memory follows the steps taken, not max_steps; streamed (`stream`) they
+    hold a fixed number of rows and hand the older ones to the stream when full."""
 
     def __init__(self, n: int, k: int, cap: int, limit: int) -> None:
         self.cap, self.limit = cap, limit
@@ -672,6 +676,11 @@ class _Buffers:
         # obstacle velocities change only at schedule events: (first step, rows, velocities)
         self.vel_changes: list[tuple[int, IntArray, FloatArray]] = []
         self.vel_version = -1
+        self.base = 0  # the step of row 0 (the steps before it went to the stream)
+        self.last = -1  # the last step recorded
+        self.stream: _Stream | None = None
+        self.keep = 0  # rows a flush leaves for the progress detector's history
+        self.goal0: FloatArray | None = None  # (n, 2) a goal that does not move
 
     def grow(self) -> None:
         self.cap = min(2 * self.cap, self.limit)
@@ -683,14 +692,54 @@ class _Buffers:
             out[: len(a)] = a
             setattr(self, name, out)
 
+    def stream_to(self, stream: _Stream, goal_moves: bool, window: int, motion: Motion
+                  ) -> None:
+        """From now on keep `stream.chunk` rows (plus the last `window`, which the progress
+        detector may still read) and hand older rows to `stream` (one episode)."""
+        self.stream, self.keep = stream, window + 1
+        stream.buf, stream.motion = self, motion
+        self.goal0 = None if goal_moves else self.goal[0].copy()
+        self.cap = self.limit = stream.chunk + self.keep
+        for name in ("x", "v", "goal", "obs", "total"):  # nothing recorded yet
+            a = getattr(self, name)
+            setattr(self, name, np.empty((self.cap, *a.shape[1:])))
+
+    def rows(self, first: int, last: int) -> slice:
+        """The buffer rows of steps first..last."""
+        if first < self.base:  # a bug, not a user error: the history went to the stream
+            raise AssertionError(f"step {first} was streamed out (rows from {self.base})")
+        return slice(first - self.base, last + 1 - self.base)
+
+    def flush(self, upto: int) -> None:
+        """Hand steps base..upto-1 to the stream and move the rest to the front."""
+        stream = self.stream
+        assert stream is not None
+        if upto <= self.base:
+            return
+        for lo in range(self.base, upto, stream.chunk):
+            stream.emit(self, lo, min(upto, lo + stream.chunk))
+        cut, rest = upto - self.base, self.last + 1 - upto
+        for name in ("x", "v", "goal", "obs", "total", "heading", "goal_vel"):
+            a = getattr(self, name)
+            if a is not None and rest > 0:
+                a[:rest] = a[cut:cut + rest]
+        self.base = upto
+        # the velocity version in force at `upto` and the later ones
+        while len(self.vel_changes) > 1 and self.vel_changes[1][0] <= upto:
+            del self.vel_changes[0]
+
 
 def record(buf: _Buffers, s: State, total: FloatArray, live: IntArray, all_live: bool,
            goal_moves: bool, heading: FloatArray | None,
            goal_vel: FloatArray | None = None) -> None:
     """Phase 6: the state and the force acting on it become row `s.step` of the record."""
-    i = s.step
+    i = s.step - buf.base
     if i == buf.cap:
-        buf.grow()
+        if buf.stream is None:
+            buf.grow()
+        else:  # full: the older rows go to the stream
+            buf.flush(s.step - buf.keep)
+            i = s.step - buf.base
     if goal_vel is not None:
         if buf.goal_vel is None:
             buf.goal_vel = np.empty(buf.x.shape)
@@ -709,8 +758,76 @@ def record(buf: _Buffers, s: State, total: FloatArray, live: IntArray, all_live:
         if goal_moves:
             buf.goal[i, live] = s.goal
     if buf.vel_version != s.vel_version:
-        buf.vel_changes.append((i, live, s.obs_vel.copy()))
+        buf.vel_changes.append((s.step, live, s.obs_vel.copy()))
         buf.vel_version = s.vel_version
+    buf.last = s.step
+
+
+#: steps a streamed run holds before handing them on (`simulate(..., sink=)`)
+CHUNK = 4096
+
+RecordSink = Callable[[Record], None]
+
+
+class _Stream:
+    """Where a streamed run's steps go (one episode): every `chunk` steps the engine's
+    rows become a `Record` chunk (scenario units, with the breakdown) that feeds the
+    metrics and the sink, and are dropped from memory."""
+
+    def __init__(self, scn: Scenario, planner: Planner, sink: RecordSink | None,
+                 chunk: int, folder: str | None = None) -> None:
+        self.scn, self.planner, self.sink, self.chunk = scn, planner, sink, max(1, chunk)
+        self.motion: Motion | None = None
+        self.metrics = MetricsAccumulator(
+            geometry.stack([o.shape() for o in scn.obstacles]), scn.robot.radius,
+            folder=folder)
+        self.first_bad: tuple[int, float] | None = None  # first non-finite F_total handed on
+        self.buf: _Buffers | None = None
+        self.sunk = self.counted = 0  # steps the sink and the metrics have had
+
+    def emit(self, buf: _Buffers, first: int, end: int) -> None:
+        """Hand steps first..end-1 on (the buffer still holds them). Each consumer's
+        progress is its own, so steps handed on before an interrupt are not handed on
+        twice (`interrupted`)."""
+        self.buf = buf
+        if self.first_bad is None:
+            total = buf.total[buf.rows(first, end - 1), 0]
+            bad = ~np.isfinite(total).all(axis=-1)
+            if bad.any():
+                i = int(np.argmax(bad))
+                self.first_bad = (first + i, math.hypot(*total[i]))
+        lo = min(self.sunk, self.counted)
+        if lo >= end:
+            return
+        rec = _record_rows(self.scn, self.planner, buf, 0, lo, end, buf.goal0 is None,
+                           True, self.motion)
+        if self.sink is not None and self.sunk < end:
+            self.sink(rec if self.sunk == lo else _record_rows(
+                self.scn, self.planner, buf, 0, self.sunk, end, buf.goal0 is None, True,
+                self.motion))
+        self.sunk = end
+        if self.counted < end:
+            self.metrics.add(rec if self.counted == lo else _record_rows(
+                self.scn, self.planner, buf, 0, self.counted, end, buf.goal0 is None, True,
+                self.motion))
+        self.counted = end
+
+    def finish(self, buf: _Buffers, last: int, ending: Ending) -> Run:
+        """The last rows through `last`, then the run's metrics (the record went out)."""
+        buf.flush(last + 1)
+        outcome, reason, reached_at = ending
+        metrics = self.metrics.result(outcome, reason, self.scn.sim.dt, reached_at)
+        _check_metrics(metrics)
+        return Run(self.scn, self.planner.name, None, metrics)
+
+    def interrupted(self) -> Run | None:
+        """The run so far, after an interrupt: every step recorded until then handed on,
+        outcome `interrupted`. None before the first step."""
+        buf = self.buf
+        if buf is None or buf.last < 0:
+            return None
+        t = buf.last * self.scn.sim.dt
+        return self.finish(buf, buf.last, ("interrupted", f"interrupted at t = {t:g} s", None))
 
 
 def simulate(
@@ -718,9 +835,32 @@ def simulate(
     planner: Planner | str | None = None,
     *,
     progress: Callable[[int, int], None] | None = None,
+    sink: RecordSink | None = None,
+    chunk: int = CHUNK,
 ) -> Run:
-    """Simulate `scn` with `planner` (an instance, a registered name, or the scenario's own)."""
-    return simulate_lockstep([scn], planner, progress=progress)[0]
+    """Simulate `scn` with `planner` (an instance, a registered name, or the scenario's own).
+
+    Without `sink` the run comes back with its whole record in memory. With `sink` the run
+    is streamed: every `chunk` steps the engine calls `sink(record_chunk)` with the next
+    rows of the record (a `Record` whose `t` goes on where the previous chunk's ended) and
+    drops them, so memory stays bounded however long the run; the run comes back with its
+    metrics and `record=None`. Both give the same rows and metrics, bit for bit.
+
+    A streamed run interrupted by KeyboardInterrupt (SIGINT, or SIGTERM inside
+    `io_safety.interrupts()`) first hands on every step recorded so far; the exception then
+    carries the run so far as `exc.partial_run` (outcome `interrupted`)."""
+    if sink is None:
+        return simulate_lockstep([scn], planner, progress=progress)[0]
+    if not isinstance(planner, Planner):
+        planner = make_planner(scn.planner, planner)
+    stream = _Stream(scn, planner, sink, chunk)
+    try:
+        return simulate_lockstep([scn], planner, progress=progress, _stream=stream)[0]
+    except KeyboardInterrupt as exc:
+        exc.partial_run = stream.interrupted()  # type: ignore[attr-defined]
+        raise
+    finally:
+        stream.metrics.close()
 
 
 class _EscapeState:
@@ -809,6 +949,7 @@ def simulate_lockstep(
     *,
     progress: Callable[[int, int], None] | None = None,
     breakdown: bool = True,
+    _stream: _Stream | None = None,
 ) -> list[Run]:
     """Simulate several episodes together, one planner for all (an instance, a registered
     name, or the first scenario's own): every phase works on all live episodes at once, and
@@ -823,7 +964,8 @@ def simulate_lockstep(
     if not isinstance(planner, Planner):
         planner = make_planner(scenarios[0].planner, planner)
     n = len(scenarios)
-    buf, steps_of, endings, goal_moves, motions = _advance(scenarios, planner, progress, True)
+    buf, steps_of, endings, goal_moves, motions = _advance(scenarios, planner, progress, True,
+                                                           _stream)
     assert isinstance(buf, _Buffers)
     return [_finish(scenarios[e], planner, buf, e, steps_of[e], endings[e], goal_moves,
                     breakdown, motions[e]) for e in range(n)]
@@ -848,12 +990,14 @@ def lockstep_metrics(
 
 
 def _advance(scenarios: Sequence[Scenario], planner: Planner,
-             progress: Callable[[int, int], None] | None, keep_record: bool
+             progress: Callable[[int, int], None] | None, keep_record: bool,
+             stream: _Stream | None = None
              ) -> tuple[_Buffers | _Tally, dict[int, int], dict[int, Ending], bool,
                         list[Motion]]:
     """The loop of the phases over all episodes until every one has ended: the record's
     buffers (`keep_record`; with each episode's limits for the record, its steps and ending)
-    or else the metrics tallied on the way (`_Tally`)."""
+    or else the metrics tallied on the way (`_Tally`); `stream`: the record's rows go there
+    as the buffers fill (`simulate(..., sink=)`, one episode)."""
     eps, s = _setup(scenarios)
     motions = [_motion(eps, e) for e in range(len(scenarios))] if keep_record else []
     commanded = planner.commands == "velocity"
@@ -864,6 +1008,8 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
     tally = None if keep_record else _Tally(eps, s)
     if buf is not None and not goal_moves:
         buf.goal[0] = s.goal
+    if stream is not None and buf is not None:  # `simulate` with a sink: one episode
+        buf.stream_to(stream, goal_moves, int(eps.window.max()), motions[0])
     live = np.arange(n)
     all_live = True
     steps_of: dict[int, int] = {}
@@ -876,9 +1022,10 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
     def history(first: int, last: int) -> FloatArray:
         """Recorded goal distances of steps first..last, (steps, live episodes)."""
         assert buf is not None  # without a record the detector is kept up to date (_Tally)
-        x = buf.x[first:last + 1] if all_live else buf.x[first:last + 1][:, live]
+        rows = buf.rows(first, last)
+        x = buf.x[rows] if all_live else buf.x[rows][:, live]
         if goal_moves:
-            g = buf.goal[first:last + 1] if all_live else buf.goal[first:last + 1][:, live]
+            g = buf.goal[rows] if all_live else buf.goal[rows][:, live]
         else:
             g = s.goal[None]
         return _goal_distance(x, g)
@@ -1092,10 +1239,14 @@ def _any(flags: NDArray[np.bool_] | bool) -> bool:
 def _check_finite_forces(buf: _Buffers, e: int, step: int, dt: float) -> None:
     """A run that ends without progress may have run on non-finite numbers: the first
     non-finite force before `step` is the error (the detectors skip such steps)."""
-    bad = ~np.isfinite(buf.total[:step, e]).all(axis=-1)
-    if bad.any():
-        i = int(np.argmax(bad))
-        f = math.hypot(*buf.total[i, e])
+    bad_at = None if buf.stream is None else buf.stream.first_bad
+    if bad_at is None:
+        bad = ~np.isfinite(buf.total[:step - buf.base, e]).all(axis=-1)
+        if bad.any():
+            i = int(np.argmax(bad))
+            bad_at = (buf.base + i, math.hypot(*buf.total[i, e]))
+    if bad_at is not None:
+        i, f = bad_at
         raise SimulationError(
             f"the force became {f} at t = {i * dt:g} s (step {i}): the scenario's gains or "
             "lengths overflow double precision; use smaller values")
@@ -1105,23 +1256,53 @@ def _finish(scn: Scenario, planner: Planner, buf: _Buffers, e: int, last: int,
             ending: Ending, goal_moves: bool, breakdown: bool = True,
             motion: Motion | None = None) -> Run:
     """The edge where the run goes out: episode e's record in scenario units, its forces'
-    breakdown (unless `breakdown` is False: see `simulate_lockstep`), the metrics."""
-    n = last + 1
+    breakdown (unless `breakdown` is False: see `simulate_lockstep`), the metrics. A
+    streamed run hands its last rows to the stream and comes out without its record."""
+    if buf.stream is not None:
+        return buf.stream.finish(buf, last, ending)
+    record = _record_rows(scn, planner, buf, e, 0, last + 1, goal_moves, breakdown, motion)
+    outcome, reason, reached_at = ending
+    metrics = compute_metrics(record, outcome, reason, scn.sim.dt,
+                              geometry.stack([o.shape() for o in scn.obstacles]),
+                              scn.robot.radius, reached_at)
+    _check_metrics(metrics)
+    return Run(scn, planner.name, record, metrics)
+
+
+def _check_metrics(metrics: Metrics) -> None:
+    for name, value in metrics.to_dict().items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise SimulationError(f"the metric {name} overflows double precision ({value}); the "
+                                  "scenario's lengths or speeds are too large, use smaller values")
+
+
+def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: int,
+                 end: int, goal_moves: bool, breakdown: bool = True,
+                 motion: Motion | None = None) -> Record:
+    """Steps first..end-1 of episode e as a record in scenario units, with the forces'
+    breakdown. Every row is a function of its own state only, so a run cut into chunks
+    gives the same rows, bit for bit, as in one piece."""
+    n = end - first
+    rows = buf.rows(first, end - 1)
     m = scn.units.meters_per_unit / scn.planner.length_unit
     k = len(scn.obstacles)
-    x, v, obs, total = buf.x[:n, e], buf.v[:n, e], buf.obs[:n, e], buf.total[:n, e]
-    goal = buf.goal[:n, e] if goal_moves else np.broadcast_to(buf.goal[0, e], (n, 2))
+    x, v, obs, total = buf.x[rows, e], buf.v[rows, e], buf.obs[rows, e], buf.total[rows, e]
+    if goal_moves:
+        goal = buf.goal[rows, e]
+    else:
+        goal = np.broadcast_to(buf.goal[0, e] if buf.goal0 is None else buf.goal0[e], (n, 2))
     v_goal = (np.broadcast_to(np.array(scn.goal.velocity, dtype=float) * m, (n, 2))
-              if buf.goal_vel is None else buf.goal_vel[:n, e])
+              if buf.goal_vel is None else buf.goal_vel[rows, e])
     obs_vel = np.empty((n, k, 2))
     changes = buf.vel_changes
-    for (first, rows, vel), (end, _, _) in zip(changes, [*changes[1:], (n, None, None)],
+    for (start, who, vel), (stop, _, _) in zip(changes, [*changes[1:], (end, None, None)],
                                                strict=True):
-        if first >= n:
+        if start >= end:
             break
-        hit = np.flatnonzero(rows == e)
-        if hit.size:
-            obs_vel[first:min(end, n)] = vel[hit[0]]
+        hit = np.flatnonzero(who == e)
+        lo, hi = max(start, first), min(stop, end)
+        if hit.size and hi > lo:
+            obs_vel[lo - first:hi - first] = vel[hit[0]]
     shape = geometry.stack([o.shape() for o in scn.obstacles]).scaled(np.array([m]))
     rho0 = np.array([o.influence for o in scn.obstacles], dtype=float) * m
     # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded
@@ -1138,7 +1319,7 @@ def _finish(scn: Scenario, planner: Planner, buf: _Buffers, e: int, last: int,
         potentials = None
         ch = {c.name: np.full((n, *c.shape(k)), np.nan) for c in planner.channels}
     record = Record(
-        t=np.arange(n) * scn.sim.dt, robot=x / m, robot_vel=v / m, goal=goal / m,
+        t=np.arange(first, end) * scn.sim.dt, robot=x / m, robot_vel=v / m, goal=goal / m,
         goal_vel=v_goal / m, obstacles=obs / m,
         obstacle_vel=obs_vel / m, f_total=total.copy(), clearance=rho / m,
         **{name: ch[name] for name in CHANNEL_FIELDS if name in ch},
@@ -1146,21 +1327,13 @@ def _finish(scn: Scenario, planner: Planner, buf: _Buffers, e: int, last: int,
                   if c.name not in Record.FIELDS},
         u_att=None if potentials is None else potentials[0],
         u_rep=None if potentials is None else potentials[1].sum(axis=-1),
-        heading=None if buf.heading is None else buf.heading[:n, e].copy(),
+        heading=None if buf.heading is None else buf.heading[rows, e].copy(),
     )
     for name, arr in [*record.arrays().items(), *record.channels.items()]:
         if (breakdown or name not in ch) and not np.isfinite(arr).all():
             raise SimulationError(f"{name} is not finite in the record (the scenario's gains or "
                                   "lengths overflow double precision); use smaller values")
-    outcome, reason, reached_at = ending
-    metrics = compute_metrics(record, outcome, reason, scn.sim.dt,
-                              geometry.stack([o.shape() for o in scn.obstacles]),
-                              scn.robot.radius, reached_at)
-    for name, value in metrics.to_dict().items():
-        if isinstance(value, float) and not math.isfinite(value):
-            raise SimulationError(f"the metric {name} overflows double precision ({value}); the "
-                                  "scenario's lengths or speeds are too large, use smaller values")
-    return Run(scn, planner.name, record, metrics)
+    return record
 
 
 def seen_velocities(scn: Scenario, obs_vel: FloatArray, v_goal: FloatArray, m: float
@@ -1214,34 +1387,97 @@ def compute_metrics(rec: Record, outcome: str, reason: str, dt: float, shape: ge
     """Whole-run metrics from a record (docs/model.md, "Metrics"); `shape` the obstacles'
     bodies and `robot_radius` the robot's, scenario units; `reached_at` the time the goal
     tolerance was entered between two rows (default: the last row's time)."""
-    steps = len(rec) - 1
-    seg = np.diff(rec.robot, axis=0)
-    path_length = float(np.hypot(seg[:, 0], seg[:, 1]).sum())
-    min_clear = None
-    if rec.clearance.size:
-        min_clear = float(rec.clearance.min())
-        if steps:  # also between samples: closest approach along each step
-            rel = rec.robot[:-1, None, :] - rec.obstacles[:-1]
-            disp = np.diff(rec.robot, axis=0)[:, None, :] - np.diff(rec.obstacles, axis=0)
-            gap, _ = shape.swept_gap(rel, disp, robot_radius)
-            min_clear = min(min_clear, float(gap.min()))
-    moving = np.hypot(seg[:, 0], seg[:, 1]) > 0
-    hdg = np.arctan2(seg[moving, 1], seg[moving, 0])
-    dh = np.abs((np.diff(hdg) + math.pi) % (2 * math.pi) - math.pi)
-    fmag = np.hypot(rec.f_total[:, 0], rec.f_total[:, 1])
-    return Metrics(
-        outcome=outcome,
-        steps=steps,
-        sim_time=steps * dt,
-        path_length=path_length,
-        min_clearance=min_clear,
-        collisions=int(outcome == "collision"),
-        oscillations=int((dh > OSCILLATION_ANGLE).sum()),
-        time_to_goal=(reached_at if reached_at is not None else steps * dt)
-        if outcome == "reached" else None,
-        mean_force=float(fmag.mean()),
-        heading_smoothness=float(dh.sum()),
-        reason=reason,
-        att_dominance=None if rec.u_att is None or rec.u_rep is None
-        else att_dominance(rec.u_att, rec.u_rep),
-    )
+    acc = MetricsAccumulator(shape, robot_radius, spill=False)
+    acc.add(rec)
+    return acc.result(outcome, reason, dt, reached_at)
+
+
+class MetricsAccumulator:
+    """The metrics of a run fed to it in chunks of its record (`add`, in order), without
+    holding the record: running minima and counts, and the per-step terms of the sums kept
+    in `spill.Column`s (on disk past a size when `spill`) so that each sum is numpy's
+    pairwise sum of the whole run, bit for bit what `compute_metrics` of the whole record
+    gives."""
+
+    def __init__(self, shape: geometry.Shape, robot_radius: float, *, spill: bool = True,
+                 folder: str | None = None) -> None:
+        from .spill import SPILL_AT, Column
+
+        self.shape, self.robot_radius = shape, robot_radius
+        limit = SPILL_AT if spill else None
+
+        def column() -> Column:
+            col = Column(folder)
+            if limit is None:
+                col.spill_at = None
+            return col
+
+        self.seg, self.fmag, self.dh = column(), column(), column()
+        self.n = 0
+        self.k: int | None = None
+        self.clear_min = math.inf
+        self.gap_min = math.inf
+        self.oscillations = 0
+        self.above = 0  # rows with U_att > ΣU_rep
+        self.potentials = True
+        self._last: tuple[FloatArray, FloatArray] | None = None  # previous chunk's last row
+        self._hdg: float | None = None  # heading of the last moving segment so far
+
+    def add(self, rec: Record) -> None:
+        robot, obs = rec.robot, rec.obstacles
+        if self._last is not None:  # the step from the previous chunk's last row
+            robot = np.concatenate([self._last[0][None], robot])
+            obs = np.concatenate([self._last[1][None], obs])
+        seg = np.diff(robot, axis=0)
+        seg_len = np.hypot(seg[:, 0], seg[:, 1])
+        self.seg.add(seg_len)
+        self.k = rec.clearance.shape[1] if rec.clearance.ndim == 2 else 0
+        if rec.clearance.size:
+            self.clear_min = min(self.clear_min, float(rec.clearance.min()))
+            if len(robot) > 1:  # also between samples: closest approach along each step
+                rel = robot[:-1, None, :] - obs[:-1]
+                disp = seg[:, None, :] - np.diff(obs, axis=0)
+                gap, _ = self.shape.swept_gap(rel, disp, self.robot_radius)
+                self.gap_min = min(self.gap_min, float(gap.min()))
+        moving = seg_len > 0
+        hdg = np.arctan2(seg[moving, 1], seg[moving, 0])
+        if self._hdg is not None:
+            hdg = np.concatenate([[self._hdg], hdg])
+        dh = np.abs((np.diff(hdg) + math.pi) % (2 * math.pi) - math.pi)
+        self.dh.add(dh)
+        self.oscillations += int((dh > OSCILLATION_ANGLE).sum())
+        if hdg.size:
+            self._hdg = float(hdg[-1])
+        self.fmag.add(np.hypot(rec.f_total[:, 0], rec.f_total[:, 1]))
+        if rec.u_att is None or rec.u_rep is None:
+            self.potentials = False
+        else:
+            self.above += int(np.count_nonzero(rec.u_att > rec.u_rep))
+        self.n += len(rec)
+        self._last = (robot[-1].copy(), obs[-1].copy())
+
+    def result(self, outcome: str, reason: str, dt: float,
+               reached_at: float | None = None) -> Metrics:
+        steps = self.n - 1
+        min_clear = None
+        if self.k:
+            min_clear = self.clear_min if not steps else min(self.clear_min, self.gap_min)
+        return Metrics(
+            outcome=outcome,
+            steps=steps,
+            sim_time=steps * dt,
+            path_length=self.seg.sum(),
+            min_clearance=min_clear,
+            collisions=int(outcome == "collision"),
+            oscillations=self.oscillations,
+            time_to_goal=(reached_at if reached_at is not None else steps * dt)
+            if outcome == "reached" else None,
+            mean_force=float(np.float64(self.fmag.sum()) / self.n),
+            heading_smoothness=self.dh.sum(),
+            reason=reason,
+            att_dominance=float(np.float64(self.above) / self.n) if self.potentials else None,
+        )
+
+    def close(self) -> None:
+        for col in (self.seg, self.fmag, self.dh):
+            col.close()

@@ -30,9 +30,10 @@ from rich.table import Table
 from rich.text import Text
 
 from .scenario import Problem, Scenario, planner_kind
+from .spill import Column
 
 if TYPE_CHECKING:
-    from .engine import Run
+    from .engine import Record, Run
 
 
 def _vec(v: tuple[float, float]) -> str:
@@ -171,23 +172,30 @@ Reduce = Literal["mean", "min", "max"]
 _REDUCERS: dict[str, Callable[..., Any]] = {"mean": np.mean, "min": np.min, "max": np.max}
 
 
-def resample(values: Sequence[float] | np.ndarray, width: int,
+def resample(values: Sequence[float] | np.ndarray | Column, width: int,
              reduce: Reduce = "mean") -> np.ndarray:
     """`values` squeezed into at most `width` buckets of consecutive samples.
 
     Each bucket is reduced with `reduce` (mean, min or max) over its finite samples; a bucket
     with none is NaN. Series no longer than `width` are returned unchanged (as floats).
+    `values` may be a `spill.Column` (a streamed run's series), read a bucket at a time.
     """
     if width < 1:
         raise ValueError(f"width must be >= 1, got {width}")
-    a = np.asarray(values, dtype=float).ravel()
-    if a.size <= width:
-        return a.copy()
+    a = values if isinstance(values, Column) else np.asarray(values, dtype=float).ravel()
+    n = len(a)
+    if n <= width:
+        return a[0:n].copy()
     fn = _REDUCERS[reduce]
     out = np.empty(width)
-    for i, chunk in enumerate(np.array_split(a, width)):
+    each, extra = divmod(n, width)  # np.array_split's buckets: the first `extra` one longer
+    lo = 0
+    for i in range(width):
+        hi = lo + each + (i < extra)
+        chunk = a[lo:hi]
         finite = chunk[np.isfinite(chunk)]
         out[i] = fn(finite) if finite.size else math.nan
+        lo = hi
     return out
 
 
@@ -248,15 +256,13 @@ def _planner_channels(planner: str) -> tuple[Any, ...]:
         return ()
 
 
-def trace(run: Run, width: int = 60) -> Table:
-    """Sparklines over the run: |F_total| (peak per column; for a planner that commands a
-    velocity, that speed), the minimum clearance (lowest per column) and the channels the
-    planner marks for the trace (the fuzzy planner: its mean η over obstacles)."""
+def _trace_rows(rec: Record, planner: str) -> list[tuple[str, np.ndarray, Reduce, str]]:
+    """(label, per-step series, reduce, unit) of the trace, from a record or a chunk of it
+    (every series is per step, so chunks give the whole run's series piece by piece)."""
     from .planners import planner_class
 
-    rec = run.record
     try:
-        commands = planner_class(planner_kind(run.planner)).commands
+        commands = planner_class(planner_kind(planner)).commands
     except KeyError:
         commands = "direction"
     vel = rec.channel("velocity") if commands == "velocity" else None
@@ -265,7 +271,7 @@ def trace(run: Run, width: int = 60) -> Table:
         if vel is None else ("|v| commanded", np.hypot(vel[:, 0], vel[:, 1]), "max", " m/s")]
     if rec.clearance.size:
         rows.append(("min clearance", rec.clearance.min(axis=1), "min", " u"))
-    for ch in _planner_channels(run.planner):
+    for ch in _planner_channels(planner):
         series = rec.channel(ch.name)
         if ch.trace is None or series is None or not series.size:
             continue
@@ -273,9 +279,62 @@ def trace(run: Run, width: int = 60) -> Table:
             series = getattr(np, ch.trace)(series, axis=1)
         rows.append((f"{ch.trace} {ch.label or ch.name}", series, ch.trace,
                      f" {ch.unit}" if ch.unit else ""))
-    n = len(rec)
+    return rows
+
+
+class Traces:
+    """The trace of a streamed run (`simulate(..., sink=)`), fed its record chunk by chunk:
+    the per-step series in `spill.Column`s (on disk past a size), so `trace` draws the same
+    sparklines as from the whole record."""
+
+    def __init__(self, planner: str) -> None:
+        self.planner = planner
+        self.rows: list[tuple[str, Column, Reduce, str]] | None = None
+        self.ranges: list[tuple[float, float]] = []  # finite min, max of each series
+        self.t_end = 0.0
+
+    def __call__(self, rec: Record) -> None:
+        rows = _trace_rows(rec, self.planner)
+        if self.rows is None:
+            self.rows = [(label, Column(), reduce, unit) for label, _, reduce, unit in rows]
+            self.ranges = [(math.inf, -math.inf)] * len(rows)
+        for j, ((_, col, _, _), (_, series, _, _)) in enumerate(
+                zip(self.rows, rows, strict=True)):
+            col.add(np.array(series, dtype=float))
+            finite = series[np.isfinite(series)]
+            if finite.size:
+                lo, hi = self.ranges[j]
+                self.ranges[j] = (min(lo, float(finite.min())), max(hi, float(finite.max())))
+        if len(rec):
+            self.t_end = float(rec.t[-1])
+
+    def close(self) -> None:
+        for _, col, _, _ in self.rows or ():
+            col.close()
+
+
+def trace(run: Run, width: int = 60, traces: Traces | None = None) -> Table:
+    """Sparklines over the run: |F_total| (peak per column; for a planner that commands a
+    velocity, that speed), the minimum clearance (lowest per column) and the channels the
+    planner marks for the trace (the fuzzy planner: its mean η over obstacles). A streamed
+    run (no record) draws from its `traces`."""
+    rows: list[tuple[str, np.ndarray | Column, Reduce, str]]
+    if traces is None:
+        if run.record is None:
+            raise ValueError("a streamed run's trace needs its Traces")
+        rows = list(_trace_rows(run.record, run.planner))
+        n = len(run.record)
+        t_end = float(run.record.t[-1]) if n else 0.0
+        ranges = []
+        for _, series, _, _ in rows:
+            finite = series[np.isfinite(series)]  # type: ignore[index]
+            ranges.append((float(finite.min()), float(finite.max())) if finite.size
+                          else (math.inf, -math.inf))
+    else:
+        rows = list(traces.rows or [])
+        n = len(rows[0][1]) if rows else 0
+        t_end, ranges = traces.t_end, traces.ranges
     per = max(1, math.ceil(n / width))
-    t_end = float(rec.t[-1]) if n else 0.0
     table = Table(title="trace", title_justify="left", show_edge=False, box=None,
                   show_header=False, padding=(0, 1),
                   caption=(f"t = 0 … {t_end:g} s, {n} samples"
@@ -284,10 +343,8 @@ def trace(run: Run, width: int = 60) -> Table:
     table.add_column(style="bold", no_wrap=True, min_width=13)
     table.add_column(no_wrap=True, style="cyan", min_width=min(width, n))
     table.add_column(no_wrap=True, style="dim")
-    for label, series, reduce, unit in rows:
-        finite = series[np.isfinite(series)]
-        rng = (f"{_short(float(finite.min()))} … {_short(float(finite.max()))}{unit}"
-               if finite.size else "no data")
+    for (label, series, reduce, unit), (lo, hi) in zip(rows, ranges, strict=True):
+        rng = (f"{_short(lo)} … {_short(hi)}{unit}" if lo <= hi else "no data")
         table.add_row(label, sparkline(series, width, reduce=reduce), rng)
     return table
 
@@ -340,15 +397,17 @@ def metrics_table(metrics: Mapping[str, Any], title: str = "metrics") -> Table:
     return table
 
 
-def run_report(run: Run, log: str | None, width: int = 60) -> Group:
-    """The whole `run` report: scenario header, metrics, coloured outcome, trace, log line."""
+def run_report(run: Run, log: str | None, width: int = 60,
+               traces: Traces | None = None) -> Group:
+    """The whole `run` report: scenario header, metrics, coloured outcome, trace, log line
+    (the trace of a streamed run from its `traces`)."""
     m = run.metrics
     parts: list[RenderableType] = [
         scenario_summary(run.scenario, run.planner),
         metrics_table(m.to_dict()),
         Text.assemble(("outcome: ", "bold"), outcome_text(m.outcome, m.reason)),
         Text(""),
-        trace(run, width),
+        trace(run, width, traces),
         Text(""),
     ]
     if log is not None:

@@ -10,6 +10,7 @@ Profiles (hypothesis): `ci` (default, a few hundred examples, well under 30 s) a
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import tempfile
@@ -170,9 +171,9 @@ def _file(data: bytes) -> Path:
     return p
 
 
-def _load(data: bytes) -> Scenario | ScenarioError:
+def _load(data: bytes, limits: Limits = LIMITS) -> Scenario | ScenarioError:
     try:
-        return load_scenario(_file(data), limits=LIMITS)
+        return load_scenario(_file(data), limits=limits)
     except ScenarioError as exc:
         return exc
 
@@ -230,6 +231,8 @@ def test_validate_and_run_exit_0_or_2_with_a_message(data: bytes) -> None:
     _assert_clean(result, {0, 2})
     loaded = _load(data)
     assert (result.exit_code == 0) == isinstance(loaded, Scenario)
+    # `run` streams, so it skips the memory estimate (limits.Limits.streamed)
+    loaded = _load(data, dataclasses.replace(LIMITS, streamed=True))
     if isinstance(loaded, Scenario) and \
             loaded.sim.max_steps * (1 + len(loaded.obstacles)) > RUN_BUDGET:
         return

@@ -114,7 +114,7 @@ def test_an_interrupt_while_writing_the_log_keeps_the_previous_log(
 
     real = writer._write
 
-    def cut(run: object, out: object) -> None:
+    def cut(run: object, out: object, *rest: object) -> None:
         out.write(b"partial bytes")  # type: ignore[attr-defined]
         raise Interrupted(signal.SIGTERM)
 

@@ -160,3 +160,16 @@ def test_a_scenario_from_standard_input(cli: Callable) -> None:
     assert '"scenario": "stdin"' in result.stdout
     bad = CliRunner().invoke(app, ["validate", "-"], input="robot: [\n")
     assert bad.exit_code == 2 and "<stdin>:" in bad.stdout
+
+
+def test_a_streamed_run_is_not_held_to_the_memory_estimate(cli: Callable, tmp_path: Path,
+                                                           monkeypatch: pytest.MonkeyPatch
+                                                           ) -> None:
+    """`run` streams its record (a chunk of steps in memory), so max_steps × bodies does not
+    refuse it; `validate` (for the library's in-memory `simulate`) still says so."""
+    p = _write(tmp_path, MINIMAL + "sim: {max_steps: 100000000}\n")
+    monkeypatch.setenv("FUZZAPF_MAX_MEMORY", "1G")
+    assert cli("validate", p).exit_code == 2
+    result = cli("run", p, "-o", tmp_path / "run.mcap", "--json")
+    assert result.exit_code == 0, result.output
+    assert '"outcome": "reached"' in result.stdout

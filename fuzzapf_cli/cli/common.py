@@ -174,11 +174,12 @@ MaxObstaclesOpt = Annotated[int | None, typer.Option(
     "FUZZAPF_MAX_OBSTACLES; README 'Limits and errors').")]
 
 
-def load(ref: str, max_obstacles: int | None = None) -> Scenario:
-    """A scenario by file, bundled name or `-` (standard input), within the limits."""
+def load(ref: str, max_obstacles: int | None = None, *, streamed: bool = False) -> Scenario:
+    """A scenario by file, bundled name or `-` (standard input), within the limits
+    (`streamed`: for a run streamed to its log, without the memory estimate)."""
     from ..scenario import Limits, load_scenario, resolve_scenario
 
-    limits = Limits.from_env(max_obstacles=max_obstacles)
+    limits = Limits.from_env(max_obstacles=max_obstacles, streamed=streamed)
     return load_scenario(ref if ref == "-" else resolve_scenario(ref), limits=limits)
 
 

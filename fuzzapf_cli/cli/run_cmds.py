@@ -14,7 +14,7 @@ import typer
 from ..errors import EXIT_CHECK_FAILED
 
 if TYPE_CHECKING:
-    from ..engine import Run
+    from ..engine import Record, RecordSink, Run
     from ..scenario import Scenario
 
 from .common import (
@@ -87,24 +87,37 @@ def _log_path(scn: Scenario, planner: str) -> Path:
 
 
 def _simulate(scn: Scenario, planner: str | None, source: str,
-              progress: Callable[[int, int], None] | None = None) -> Run:
+              progress: Callable[[int, int], None] | None = None,
+              sinks: Callable[[str], list[RecordSink]] | None = None) -> Run:
     """Run the engine; a scenario that cannot be simulated is a user error naming `source`.
 
     `planner` may carry a reading (`fuzzy@robust`): the run then uses that reading's keys
-    (`with_reading`) and is named after the whole spec, so its log and row stay apart."""
+    (`with_reading`) and is named after the whole spec, so its log and row stay apart.
+    With `sinks` the run is streamed (`simulate(..., sink=)`) to the sinks it returns for
+    the run's name; the run then comes back without its record."""
     from ..engine import SimulationError, simulate
+    from ..planners import make_planner
     from ..scenario import split_planner, with_reading
 
     name, reading = split_planner(planner) if planner else (None, None)
+    scn = with_reading(scn, reading)
     with warnings.catch_warnings():
         # overflow shows up as a SimulationError with a message; numpy's warnings are noise
         warnings.simplefilter("ignore", RuntimeWarning)
         try:
-            result = simulate(with_reading(scn, reading), name, progress=progress)
+            instance = make_planner(scn.planner, name)
+            label = instance.name if reading is None else f"{instance.name}@{reading}"
+            to = None if sinks is None else sinks(label)
+
+            def sink(chunk: Record) -> None:
+                for s in to:  # type: ignore[union-attr]
+                    s(chunk)
+
+            result = simulate(scn, instance, progress=progress,
+                              sink=None if to is None else sink)
         except SimulationError as exc:
             raise UserError(f"{source}: {exc}") from None
-    if reading is not None:
-        result.planner = f"{result.planner}@{reading}"
+    result.planner = label
     return result
 
 
@@ -149,22 +162,40 @@ def run(
 
     Example: [bold]fuzzapf run fig4_goal_near_obstacle --planner traditional --check[/bold]
     """
-    from ..report import StepProgress, check_verdict, run_report, run_summary, trace_width
+    from ..log import LogSink
+    from ..report import StepProgress, Traces, check_verdict, run_report, run_summary, trace_width
 
     where = Where()
+    traces: Traces | None = None
+    sink: LogSink | None = None
     with user_errors(), interruptible(where):
         if planner is not None:
             _check_planner(planner)
         if no_log and out_path is not None:
             raise UserError("--out and --no-log contradict each other; pass one of them")
         target = None if out_path is None else output_file(out_path)
-        scn = load(scenario, max_obstacles)
-        with StepProgress(err, f"{scn.name} · {planner or scn.planner.kind}") as bar:
-            result = _simulate(scn, planner, _source(scenario),
-                               where.steps(scn.sim.dt, bar))
-        log_path = target or _log_path(scn, result.planner)
-        where.at = f"writing the log {log_path}"
-        log = None if no_log else _write_log(result, log_path)
+        scn = load(scenario, max_obstacles, streamed=True)
+
+        def sinks(label: str) -> list[RecordSink]:
+            # streamed: the record goes to the log's spool and the trace, never held whole
+            nonlocal traces, sink
+            traces = Traces(label)
+            if no_log:
+                return [traces]
+            sink = LogSink(target or _log_path(scn, label))
+            return [sink, traces]
+
+        try:
+            with StepProgress(err, f"{scn.name} · {planner or scn.planner.kind}") as bar:
+                result = _simulate(scn, planner, _source(scenario),
+                                   where.steps(scn.sim.dt, bar), sinks)
+            log = None
+            if sink is not None:
+                where.at = f"writing the log {sink.path}"
+                log = str(sink.write(result))  # atomic; an OutputError names the file
+        finally:
+            if sink is not None:
+                sink.close()
     summary = run_summary(result, log)
     info = err if as_json else out
     if as_json:
@@ -172,7 +203,9 @@ def run(
         if log is not None:
             err.print(f"log: {log}", markup=False)
     else:
-        out.print(run_report(result, log, trace_width(out.width)))
+        out.print(run_report(result, log, trace_width(out.width), traces))
+    if traces is not None:
+        traces.close()
     if check:
         passed, verdict = check_verdict(summary)
         info.print(verdict)

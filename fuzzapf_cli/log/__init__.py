@@ -50,7 +50,7 @@ from .topics import (
     path_steps,
     schema_bytes,
 )
-from .writer import scenario_yaml, write_log, write_run
+from .writer import LogSink, scenario_yaml, write_log, write_run
 
 __all__ = [
     "BLOCK",
@@ -64,6 +64,7 @@ __all__ = [
     "PATH_MIN_EVERY",
     "PLANNER_TOPIC",
     "LogError",
+    "LogSink",
     "LoggedRun",
     "force_arrow_scale",
     "path_steps",

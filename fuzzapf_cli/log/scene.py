@@ -77,10 +77,15 @@ def force_arrow_scale(run: Run) -> tuple[float, float]:
     Forces have no length, so one scale per run maps the median |F_total| to four robot radii;
     arrows of repulsion spikes are clipped at three times that (their size is in /forces).
     """
-    ref_len = 4.0 * run.scenario.robot.radius
     mag = np.hypot(run.record.f_total[:, 0], run.record.f_total[:, 1])
     mag = mag[mag > 0.0]
-    scale = ref_len / float(np.median(mag)) if mag.size else 0.0
+    return arrow_scale(run.scenario.robot.radius, float(np.median(mag)) if mag.size else None)
+
+
+def arrow_scale(robot_radius: float, median_force: float | None) -> tuple[float, float]:
+    """`force_arrow_scale` from the median of the run's nonzero |F_total| (None: none)."""
+    ref_len = 4.0 * robot_radius
+    scale = ref_len / median_force if median_force is not None else 0.0
     return scale, 3.0 * ref_len
 
 

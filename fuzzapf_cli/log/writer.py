@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import io
+import itertools
 import json
 import warnings
+from collections.abc import Iterable, Iterator
+from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 import yaml
@@ -13,8 +17,9 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from .. import __version__
 from ..engine import Record, Run
-from ..io_safety import atomic_output
+from ..io_safety import OutputError, atomic_output
 from .scene import (
+    arrow_scale,
     force_arrow_scale,
     map_message,
     quat_of,
@@ -63,21 +68,24 @@ def _flat_columns(rec: Record) -> dict[str, list[tuple[str, Kind, np.ndarray]]]:
     return cols
 
 
-def planner_columns(run: Run) -> list[tuple[str, str, str, Kind]]:
+def planner_columns(run: Run, record: Record | None = None
+                    ) -> list[tuple[str, str, str, Kind]]:
     """(channel name, topic, JSON key, kind) of the run's planner channels that are not
-    Record fields (`Record.channels`), as the planner declares them; all on /planner."""
+    Record fields (`Record.channels`), as the planner declares them; all on /planner.
+    `record`: the run's record or a chunk of it (default: `run.record`)."""
     from ..planners import planner_class
     from ..scenario import planner_kind
 
+    rec = run.record if record is None else record
     try:
         declared = {c.name: c for c in planner_class(planner_kind(run.planner)).channels}
     except KeyError:
         declared = {}
     out = []
-    for name in run.record.channels:
+    for name in rec.channels:
         c = declared.get(name)
         if c is None:  # not declared by a registered planner: read it from its shape
-            a = run.record.channels[name]
+            a = rec.channels[name]
             kind: Kind = ("scalar" if a.ndim == 1 else "vecs" if a.ndim == 3 else "list")
             out.append((name, PLANNER_TOPIC, name, kind))
             continue
@@ -104,15 +112,15 @@ def _flat_template(columns: list[tuple[str, Kind, np.ndarray]], numbers: Numbers
     return tpl.compile(obj)
 
 
-def _check_finite(run: Run) -> None:
+def _check_finite(run: Run, rec: Record) -> None:
     """JSON has no NaN/inf: name the field and step instead of failing inside json."""
-    for name, a in run.record.arrays().items():
+    for name, a in rec.arrays().items():
         bad = ~np.isfinite(a)
         if bad.any():
             i = int(np.argwhere(bad)[0][0])
             raise ValueError(
                 f"cannot log {run.scenario.name}/{run.planner}: Record.{name} is not finite at "
-                f"step {i} (t = {run.record.t[i]!r}); the engine should stop before that"
+                f"step {i} (t = {rec.t[i]!r}); the engine should stop before that"
             )
 
 
@@ -124,16 +132,15 @@ def scenario_yaml(run: Run) -> str:
     return yaml.dump(data, Dumper=dumper, sort_keys=False, allow_unicode=True, width=100)
 
 
-def _write(run: Run, out: Any) -> None:
-    rec, scn = run.record, run.scenario
-    n = len(rec)
+def _write(run: Run, out: Any, chunks: Iterable[Record], n: int,
+           arrows: tuple[float, float]) -> None:
+    """The log of `run`, whose record comes as `chunks` (consecutive, n rows in all; the
+    whole record in one piece, or a streamed run's chunks read back), `arrows` its force
+    arrow scale (`force_arrow_scale`). The bytes do not depend on how the record is cut."""
+    scn = run.scenario
     name = scn.name or "unnamed"
     metrics = run.metrics.to_dict()
-    ns = np.rint(rec.t * 1e9).astype(np.int64)
-    log_times = ns.tolist()
-    sec = [str(v).encode() for v in (ns // 1_000_000_000).tolist()]
-    nsec = [str(v).encode() for v in (ns % 1_000_000_000).tolist()]
-    arrow_scale, arrow_max = force_arrow_scale(run)
+    arrow_scale, arrow_max = arrows
     steps, stride = path_steps(n)
     text = scenario_yaml(run)
     summary = {"scenario": name, "planner": run.planner, "tool_version": __version__,
@@ -143,8 +150,9 @@ def _write(run: Run, out: Any) -> None:
     except ValueError as exc:  # before writing anything: NaN/inf in a metric
         raise ValueError(f"cannot log {name}/{run.planner}: metrics are not finite: "
                          f"{metrics}") from exc
-
-    extra = planner_columns(run)
+    chunks = iter(chunks)
+    first = next(chunks)
+    extra = planner_columns(run, first)
     topics = [t for t in CHANNELS if t != PLANNER_TOPIC or extra]
     writer = new_writer(out)
     writer.start(profile="", library=LIBRARY)
@@ -172,13 +180,44 @@ def _write(run: Run, out: Any) -> None:
         "path_every": str(steps[1] - steps[0] if len(steps) > 1 else 1),
         "path_stride": str(stride),
         # Record fields this planner does not have (None), and its own channels
-        "absent_fields": ",".join(f for f in Record.FIELDS if getattr(rec, f) is None),
+        "absent_fields": ",".join(f for f in Record.FIELDS if getattr(first, f) is None),
         "planner_channels": json.dumps([list(c) for c in extra]),
     })
     writer.add_metadata("scenario", {"name": name, "yaml": text})
     writer.add_attachment(create_time=0, log_time=0, name="scenario.yaml",
                           media_type="application/yaml", data=text.encode())
+    grid_msg = map_message(run)
+    if grid_msg is not None:  # the map, once, before the first step (latched)
+        gname, _ = MAP_CHANNEL["/map"]
+        sid = writer.register_schema(name=gname, encoding="jsonschema",
+                                     data=schema_record("/map"))
+        mid = writer.register_channel(topic="/map", message_encoding="json", schema_id=sid)
+        writer.add_message(mid, 0, dumps(grid_msg).encode(), 0, 0)
+    is_path = set(steps)
+    trail: list[bytes] = []  # pose texts of the steps i % stride == 0 so far
+    t, offset = 0, 0
+    for rec in itertools.chain([first], chunks):
+        t = _write_chunk(writer, chan, replace(run, record=rec), offset, extra, arrows,
+                         is_path, stride, trail)
+        offset += len(rec)
+    if offset != n:
+        raise ValueError(f"the record has {offset} rows, the log was started for {n}")
+    add = writer.add_message
+    add(chan["/summary"], t, summary_data, t, n - 1)
+    writer.finish()
 
+
+def _write_chunk(writer: Writer, chan: dict[str, int], part: Run, first: int,
+                 extra: list[tuple[str, str, str, Kind]], arrows: tuple[float, float],
+                 is_path: set[int], stride: int, trail: list[bytes]) -> int:
+    """The messages of steps first.. of the record, one chunk of it (`part.record`); the
+    log time of its last step."""
+    rec = part.record
+    assert rec is not None
+    ns = np.rint(rec.t * 1e9).astype(np.int64)
+    log_times = ns.tolist()
+    sec = [str(v).encode() for v in (ns // 1_000_000_000).tolist()]
+    nsec = [str(v).encode() for v in (ns % 1_000_000_000).tolist()]
     # /tf, /robot/pose and the path share the pose numbers; the path reuses pose texts.
     numbers = Numbers()
     # the pose's yaw: the robot's heading where its kinematic model has one (diff_drive),
@@ -199,14 +238,7 @@ def _write(run: Run, out: Any) -> None:
     })
     path_tpl = Template(numbers).compile(
         {"frame_id": FRAME, "poses": [Template.RAW], "timestamp": Template.TIME})
-    scene_tpl = scene_template(run, numbers, arrow_scale, arrow_max)
-    grid_msg = map_message(run)
-    if grid_msg is not None:  # the map, once, before the first step (latched)
-        gname, _ = MAP_CHANNEL["/map"]
-        sid = writer.register_schema(name=gname, encoding="jsonschema",
-                                     data=schema_record("/map"))
-        mid = writer.register_channel(topic="/map", message_encoding="json", schema_id=sid)
-        writer.add_message(mid, 0, dumps(grid_msg).encode(), 0, 0)
+    scene_tpl = scene_template(part, numbers, *arrows)
     columns = _flat_columns(rec)
     if extra:
         columns[PLANNER_TOPIC] = [("t", "scalar", rec.t), *(
@@ -216,9 +248,8 @@ def _write(run: Run, out: Any) -> None:
     # (/planner), and /robot/path on its decimated steps.
     order = [chan[topic] for topic in ("/tf", "/robot/pose", "/scene", *columns)]
     path_chan = chan["/robot/path"]
-    is_path = set(steps)
-    trail: list[bytes] = []  # pose texts of the steps i % stride == 0 so far
     add = writer.add_message  # (channel_id, log_time, data, publish_time, sequence)
+    n = len(rec)
     for lo in range(0, n, BLOCK):
         hi = min(n, lo + BLOCK)
         numbers.block(lo, hi)
@@ -226,19 +257,18 @@ def _write(run: Run, out: Any) -> None:
         poses = pose_tpl.render(b_sec, b_nsec)
         texts = [tf_tpl.render(b_sec, b_nsec), in_frame.render(b_sec, b_nsec, poses),
                  scene_tpl.render(b_sec, b_nsec), *(t.render(b_sec, b_nsec) for t in flat)]
-        for i, row in enumerate(zip(*texts, strict=True), lo):
-            t = log_times[i]
+        for j, row in enumerate(zip(*texts, strict=True), lo):
+            t = log_times[j]
+            i = first + j
             for cid, data in zip(order, row, strict=True):
                 add(cid, t, data, t, i)
             if i in is_path:
-                pose = poses[i - lo]
-                data = path_tpl.fill(b_sec[i - lo], b_nsec[i - lo], b",".join([*trail, pose]))
+                pose = poses[j - lo]
+                data = path_tpl.fill(b_sec[j - lo], b_nsec[j - lo], b",".join([*trail, pose]))
                 add(path_chan, t, data, t, i)
             if i % stride == 0:
-                trail.append(poses[i - lo])
-    t = log_times[-1]
-    add(chan["/summary"], t, summary_data, t, n - 1)
-    writer.finish()
+                trail.append(poses[j - lo])
+    return log_times[-1]
 
 
 def new_writer(out: Any) -> Writer:
@@ -257,10 +287,150 @@ def write_log(run: Run, path: str | Path, *, durable: bool = False) -> Path:
     that cannot be written raises `OutputError` naming it.
     """
     target = Path(path)
-    _check_finite(run)
+    if run.record is None:
+        raise ValueError("this run was streamed (simulate(..., sink=)) and has no record: "
+                         "write its log with the LogSink it was streamed to")
+    _check_finite(run, run.record)
     with atomic_output(target, durable=durable) as out:
-        _write(run, out)
+        _write(run, out, [run.record], len(run.record), force_arrow_scale(run))
     return target
 
 
 write_run = write_log  # the earlier name, kept for existing callers
+
+
+class LogSink:
+    """The log of a streamed run, without its record in memory:
+
+        sink = LogSink("runs/long.mcap")
+        run = simulate(scn, sink=sink)   # record chunks go to a spool as they come
+        sink.write(run)                  # the log, atomically, at runs/long.mcap
+
+    The chunks wait in an anonymous temporary file beside the log (no name: nothing is
+    left behind, whatever happens), zstd-compressed (a few to a hundred bytes a step at 10
+    obstacles instead of 1.1 kB), because the log's header needs what only the end of the
+    run knows (outcome, steps, the arrow scale). `write(run, other_path)` writes the log
+    elsewhere: the partial run of an interrupt (`exc.partial_run`, `simulate`) is written
+    like a whole one. A file that cannot be written raises `OutputError` naming the log.
+    """
+
+    def __init__(self, path: str | Path | None = None, *,
+                 folder: str | Path | None = None) -> None:
+        self.path = None if path is None else Path(path)
+        # the spool's folder: `folder`, else the log's (same disk as the log)
+        self.folder = Path(folder) if folder is not None else (
+            None if self.path is None else self.path.parent)
+        self.n = 0  # rows spooled
+        self._file: IO[bytes] | None = None
+        self._names: list[str] | None = None
+        # (offset, size) of each chunk's arrays and of its |F_total|, its rows
+        self._chunks: list[tuple[int, int, int, int, int]] = []
+        self._end = 0  # the end of the last complete chunk in the spool
+
+    def __call__(self, chunk: Record) -> None:
+        import zstandard
+
+        from ..spill import anonymous_file
+
+        if self._names is None:
+            self._names = [*chunk.arrays(), *(f"channels.{c}" for c in chunk.channels)]
+        arrays = _frame([_field(chunk, name) for name in self._names])
+        mag = _frame([np.hypot(chunk.f_total[:, 0], chunk.f_total[:, 1])])
+        z = zstandard.ZstdCompressor(level=1)
+        arrays, mag = z.compress(arrays), z.compress(mag)
+        try:
+            if self._file is None:
+                if self.folder is not None:
+                    self.folder.mkdir(parents=True, exist_ok=True)
+                self._file = anonymous_file(self.folder)
+            f = self._file
+            f.seek(self._end)  # over a chunk an interrupt cut short
+            f.write(arrays)
+            f.write(mag)
+        except OSError as exc:
+            raise OutputError(self.path or self.folder or "the log's spool",
+                              exc.strerror or str(exc)) from None
+        at = self._end
+        self._chunks.append((at, len(arrays), at + len(arrays), len(mag), len(chunk)))
+        self._end = at + len(arrays) + len(mag)  # complete: count it
+        self.n += len(chunk)
+
+    def _read(self, at: int, size: int) -> list[np.ndarray]:
+        import zstandard
+
+        assert self._file is not None
+        self._file.seek(at)
+        data = zstandard.ZstdDecompressor().decompress(self._file.read(size))
+        return _unframe(data)
+
+    def chunks(self) -> Iterator[Record]:
+        """The spooled record chunks, in order."""
+        assert self._names is not None
+        for at, size, _, _, _ in self._chunks:
+            arrays = dict(zip(self._names, self._read(at, size), strict=True))
+            yield Record(**{k: v for k, v in arrays.items() if "." not in k},
+                         channels={k.split(".", 1)[1]: v for k, v in arrays.items()
+                                   if "." in k})
+
+    def arrow_scale(self, run: Run) -> tuple[float, float]:
+        """`force_arrow_scale` of the spooled record (the median |F_total|, exact)."""
+        from ..spill import Column, median_above
+
+        col = Column(self.folder)
+        try:
+            for _, _, at, size, _ in self._chunks:
+                col.add(self._read(at, size)[0])
+            return arrow_scale(run.scenario.robot.radius, median_above(col))
+        finally:
+            col.close()
+
+    def write(self, run: Run, path: str | Path | None = None, *, durable: bool = False
+              ) -> Path:
+        """Write the log of `run` (the run this sink was streamed, or its partial run) at
+        `path` (default: the sink's path) atomically; return the path."""
+        target = self.path if path is None else Path(path)
+        if target is None:
+            raise ValueError("LogSink.write: no path (give one here or to LogSink)")
+        if not self.n:
+            raise ValueError("nothing was streamed to this sink")
+        if run.metrics.steps != self.n - 1:
+            raise ValueError(f"the run has {run.metrics.steps + 1} steps, the sink "
+                             f"{self.n}: not the run streamed to it")
+        try:
+            arrows = self.arrow_scale(run)
+        except OSError as exc:
+            raise OutputError(target, exc.strerror or str(exc)) from None
+        with atomic_output(target, durable=durable) as out:
+            _write(run, out, self.chunks(), self.n, arrows)
+        return target
+
+    def close(self) -> None:
+        """Drop the spool (also when the sink is garbage-collected)."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def _frame(arrays: list[np.ndarray]) -> bytes:
+    """float64 arrays as one byte string (.npy records back to back)."""
+    from numpy.lib.format import write_array
+
+    buf = io.BytesIO()
+    for a in arrays:
+        write_array(buf, np.ascontiguousarray(a, dtype=np.float64), allow_pickle=False)
+    return buf.getvalue()
+
+
+def _unframe(data: bytes) -> list[np.ndarray]:
+    from numpy.lib.format import read_array
+
+    buf, out = io.BytesIO(data), []
+    while buf.tell() < len(data):
+        out.append(read_array(buf, allow_pickle=False))
+    return out
+
+
+def _field(rec: Record, name: str) -> np.ndarray:
+    if name.startswith("channels."):
+        return rec.channels[name.split(".", 1)[1]]
+    return getattr(rec, name)

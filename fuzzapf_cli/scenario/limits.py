@@ -43,12 +43,17 @@ class Limits:
     max_depth: int = 64  # nesting of mappings and lists
     max_obstacles: int = 10_000
     max_memory_bytes: int = dataclasses.field(default_factory=lambda: _physical_memory() // 2)
+    # the run is streamed (`fuzzapf run`): it holds a chunk of steps, not all of them, so
+    # max_steps × bodies is not checked against memory
+    streamed: bool = False
 
     @classmethod
-    def from_env(cls, **overrides: int | None) -> Limits:
+    def from_env(cls, **overrides: int | bool | None) -> Limits:
         """Defaults, then FUZZAPF_MAX_* environment variables, then non-None `overrides`."""
-        values: dict[str, int] = {}
+        values: dict[str, int | bool] = {}
         for f in dataclasses.fields(cls):
+            if f.name not in ENV:
+                continue
             raw = os.environ.get(ENV[f.name])
             if raw:
                 values[f.name] = parse_size(raw, ENV[f.name])

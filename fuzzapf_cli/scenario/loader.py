@@ -120,7 +120,9 @@ def _at(marked: Marked, path: str, loc: Loc, message: str) -> Problem:
 
 def _check_memory(scn: Scenario, marked: Marked, path: str, lim: Limits) -> None:
     """`max_steps` × bodies against the memory limit: refuse a run that cannot fit before it
-    has simulated for an hour."""
+    has simulated for an hour. A streamed run holds a fixed chunk of steps: not checked."""
+    if lim.streamed:
+        return
     need = (scn.sim.max_steps + 1) * lim.step_bytes(len(scn.obstacles))
     if need > lim.max_memory_bytes:
         raise ScenarioError([_at(marked, path, ("sim", "max_steps"), (
