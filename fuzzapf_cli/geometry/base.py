@@ -15,7 +15,10 @@ radius `inflate` (a scalar or (...,)):
 * `reach()` → (k,) the distance from the reference point to the farthest body point (plot
   extents, zoom boxes);
 * `scene_primitives(i, ...)` / `draw(ax, i, ...)`: obstacle i as Foxglove primitives (the log)
-  and as matplotlib patches (the plot; matplotlib is imported only when drawing).
+  and as matplotlib artists (the plot and the GIF; matplotlib is imported only when
+  drawing). `draw` returns the artists it added: the GIF moves a moving body by
+  translating them, so every shape moves the same way; `backdrop` marks a body that is the
+  world itself (a map): drawn once under everything, not named, not fitting the view.
 
 Shapes register by their scenario key (`@register_shape("disc")`); `stack` combines the
 per-obstacle shapes of a scenario into the arrays the engine uses. Adding a shape: a file in
@@ -46,6 +49,9 @@ class Shape:
     """The bodies of k obstacles of one kind; subclasses define the geometry."""
 
     kind: ClassVar[str] = ""
+    #: the world itself (a map): figures draw it once under everything, do not label it,
+    #: and fit their view to the paths, not to it
+    backdrop: ClassVar[bool] = False
     #: ρ changes by at most this times |Δrel| (the distance to a set: 1; `min_swept_gap`)
     lipschitz: ClassVar[float] = 1.0
 
@@ -126,8 +132,10 @@ class Shape:
         raise NotImplementedError
 
     def draw(self, ax: Any, i: int, centre: Sequence[float], influence: float, colour: str,
-             *, alpha: float = 1.0, zorder: float = 2.0) -> None:
-        """Draw obstacle i's body and influence boundary on matplotlib axes `ax`."""
+             *, alpha: float = 1.0, zorder: float = 2.0) -> list[Any]:
+        """Draw obstacle i's body and influence boundary on matplotlib axes `ax` with its
+        reference point at `centre`; return the artists added (all in data coordinates,
+        so translating them moves the body)."""
         raise NotImplementedError
 
 
@@ -220,7 +228,7 @@ class Mixed(Shape):
 
     def draw(self, ax, i, centre, influence, colour, *, alpha=1.0, zorder=2.0):  # type: ignore[no-untyped-def]
         shape, j = self._locate(i)
-        shape.draw(ax, j, centre, influence, colour, alpha=alpha, zorder=zorder)
+        return shape.draw(ax, j, centre, influence, colour, alpha=alpha, zorder=zorder)
 
 
 def min_swept_gap(shape: Shape, rel: FloatArray, disp: FloatArray, inflate: ArrayLike,

@@ -91,12 +91,18 @@ class Disc(Shape):
                               cylinder(2 * r, r, body_rgba)]}
 
     def draw(self, ax, i, centre, influence, colour, *, alpha=1.0, zorder=2.0):  # type: ignore[no-untyped-def]
+        from matplotlib.colors import to_rgba
         from matplotlib.patches import Circle
 
         r = float(self.radius[..., i]) if self.radius.ndim else float(self.radius)
-        ax.add_patch(Circle(centre, r, facecolor=colour, edgecolor=colour, alpha=0.3 * alpha,
-                            lw=0, zorder=zorder))
-        ax.add_patch(Circle(centre, r, facecolor="none", edgecolor=colour, alpha=alpha,
-                            lw=1.2, zorder=zorder))
-        ax.add_patch(Circle(centre, r + influence, facecolor="none", edgecolor=colour,
-                            alpha=0.55 * alpha, lw=0.9, ls="--", zorder=zorder))
+        out = [
+            # one patch for the translucent body and its solid rim (a GIF moves two, not three)
+            Circle(centre, r, facecolor=to_rgba(colour, 0.3 * alpha),
+                   edgecolor=to_rgba(colour, alpha), lw=1.2, zorder=zorder),
+            # ρ0 is measured from the obstacle's surface, hence radius + influence
+            Circle(centre, r + influence, facecolor="none", edgecolor=colour,
+                   alpha=0.8 * alpha, lw=0.9, ls=(0, (4, 3)), zorder=zorder),
+        ]
+        for patch in out:
+            ax.add_patch(patch)
+        return out

@@ -151,6 +151,7 @@ class Grid(Shape):
     # the bilinear interpolant's slope along each axis is at most 1 (neighbouring centres of
     # the distance field differ by at most a cell), so |∇ρ| ≤ √2 < 1.5
     lipschitz = 1.5
+    backdrop = True  # the world the paths run in: drawn under them, the view follows them
 
     __slots__ = ("_cs", "_memo", "_one", "_origin", "cells", "origin", "resolution", "scale", "sdf",
                  "yaw")
@@ -313,6 +314,7 @@ class Grid(Shape):
         im = ax.imshow(rgba, origin="lower", extent=ext, interpolation="nearest", zorder=0.5)
         if self.yaw:
             im.set_transform(Affine2D().rotate_around(x0, y0, self.yaw) + ax.transData)
+        return [im]
 
     def cells_origin(self) -> FloatArray:
         """The lower-left corner of cell (0, 0) of `cells` (the field has one more ring)."""

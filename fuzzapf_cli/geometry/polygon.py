@@ -469,18 +469,21 @@ class Polygon(Shape):
     def draw(self, ax, i, centre, influence, colour, *, alpha=1.0, zorder=2.0):  # type: ignore[no-untyped-def]
         v = self.outlines[i] + np.asarray(centre, dtype=np.float64)
         closed = bool(self.closed[i])
+        out: list[Any] = []
         if closed:
             from matplotlib.patches import Polygon as Patch
 
-            ax.add_patch(Patch(v, closed=True, facecolor=colour, edgecolor="none",
-                               alpha=0.3 * alpha, zorder=zorder))
+            out.append(ax.add_patch(Patch(v, closed=True, facecolor=colour, edgecolor="none",
+                                          alpha=0.3 * alpha, zorder=zorder)))
         line = np.vstack([v, v[:1]]) if closed else v
-        ax.plot(line[:, 0], line[:, 1], color=colour, alpha=alpha, lw=1.6 if closed else 2.2,
-                solid_capstyle="round", zorder=zorder)
+        out += ax.plot(line[:, 0], line[:, 1], color=colour, alpha=alpha,
+                       lw=1.6 if closed else 2.2, solid_capstyle="round", zorder=zorder)
         # the influence boundary ρ = ρ0: a contour of the exact distance on a local grid
         lo, hi = v.min(axis=0) - influence * 1.1, v.max(axis=0) + influence * 1.1
         gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 160), np.linspace(lo[1], hi[1], 160))
         pts = np.stack([gx, gy], axis=-1)[..., None, :] - np.asarray(centre)
         rho, _ = self.take(i).clearance(pts)
-        ax.contour(gx, gy, rho[..., 0], levels=[influence], colors=[colour],
-                   alpha=0.55 * alpha, linewidths=0.9, linestyles="--", zorder=zorder)
+        out.append(ax.contour(gx, gy, rho[..., 0], levels=[influence], colors=[colour],
+                              alpha=0.55 * alpha, linewidths=0.9, linestyles="--",
+                              zorder=zorder))
+        return out

@@ -12,11 +12,13 @@ from numpy.typing import NDArray
 
 if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up front
     from matplotlib.figure import Figure
+    from matplotlib.transforms import Affine2D
 
 
 from ..io_safety import atomic_path
 from .canvas import new_figure, require_mpl
 from .layout import (
+    body_reach,
     check_same_world,
     extent,
     is_moving,
@@ -59,6 +61,7 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
         raise PlotDependencyError("GIF output needs pillow: pip install 'fuzzapf[plot]'") \
             from exc
     from matplotlib.patches import Circle
+    from matplotlib.transforms import Affine2D
 
     if stride < 1:
         raise PlotError(f"--stride must be >= 1, got {stride}")
@@ -84,24 +87,30 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
     ax.set_ylabel("y [units]", fontsize=8)
     arrow_len = 0.08 * max(x1 - x0, y1 - y0)
 
-    obs_patches = []
+    # every body is drawn by its shape (geometry `Shape.draw`) where it starts; a moving one
+    # is translated each frame by where its reference point has gone since
+    movers: list[tuple[int, Affine2D, list[Any]]] = []
+    # a marker too on bodies that are small at full-path scale (a true-size disc can be a
+    # pixel wide); not on large ones (a room's walls) nor on a backdrop (a map)
+    small = 0.02 * max(x1 - x0, y1 - y0)
+    dotted: list[int] = []
     obstacle_colours = obstacle_colours_for(runs)
     for j, ob in enumerate(scn.obstacles):
         c = obstacle_colours[j]
-        if ob.kind != "disc":  # drawn where it starts (walls, polygons and maps)
-            ob.shape().draw(ax, 0, rec.obstacles[0, j], ob.influence, c)
+        shape = ob.shape()
+        artists = shape.draw(ax, 0, rec.obstacles[0, j], ob.influence, c, zorder=2)
+        if shape.backdrop:
             continue
-        body = Circle(rec.obstacles[0, j], ob.radius, fc=c, ec=c, alpha=0.6, zorder=3)
-        infl = Circle(rec.obstacles[0, j], ob.radius + ob.influence, fill=False, ec=c,
-                      ls=(0, (4, 3)), lw=0.9, zorder=2)
-        ax.add_patch(body)
-        ax.add_patch(infl)
+        if body_reach(ob) < small:
+            dotted.append(j)
         if is_moving(rec.obstacles[:, j]):
             ax.plot(*rec.obstacles[:, j].T, color=c, lw=0.6, alpha=0.35, zorder=1)
-        obs_patches.append((j, body, infl))
-    # a marker too: at full-path scale a true-size body can be a pixel wide
-    obs_dots = ax.scatter(rec.obstacles[0, :, 0], rec.obstacles[0, :, 1], s=18, zorder=4,
-                          c=obstacle_colours)
+            shift = Affine2D()  # one per body, updated in place each frame
+            for a in artists:
+                a.set_transform(shift + ax.transData)
+            movers.append((j, shift, list(artists)))
+    obs_dots = ax.scatter(rec.obstacles[0, dotted, 0], rec.obstacles[0, dotted, 1], s=18,
+                          zorder=4, c=[obstacle_colours[j] for j in dotted])
     if is_moving(rec.goal):
         ax.plot(*rec.goal.T, color=GOAL_COLOUR, lw=0.7, ls=(0, (1, 2)), alpha=0.6)
     (goal,) = ax.plot([], [], "^", ms=9, color=GOAL_COLOUR, zorder=6)
@@ -130,7 +139,8 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
                     for (_, lab, _, _), col in zip(FORCE_SERIES, arrow_cols, strict=True)]
     ax.legend(handles=handles, loc="upper left", fontsize=6.5, framealpha=0.85)
     stamp = ax.text(0.98, 0.02, "", transform=ax.transAxes, ha="right", va="bottom",
-                    fontsize=8, family="monospace")
+                    fontsize=8, family="monospace",  # readable over a map's walls too
+                    bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
     ax.set_title(f"{longest.name} — {' vs '.join(dict.fromkeys(r.planner for r in runs))}",
                  fontsize=9)
 
@@ -140,10 +150,10 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
         frames.append(n - 1)
 
     def update(i: int) -> list[Any]:
-        for j, body, infl in obs_patches:
-            body.set_center(rec.obstacles[i, j])
-            infl.set_center(rec.obstacles[i, j])
-        obs_dots.set_offsets(rec.obstacles[i].reshape(-1, 2))
+        for j, shift, _ in movers:
+            dx, dy = rec.obstacles[i, j] - rec.obstacles[0, j]
+            shift.clear().translate(dx, dy)
+        obs_dots.set_offsets(rec.obstacles[i, dotted].reshape(-1, 2))
         goal.set_data([rec.goal[i, 0]], [rec.goal[i, 1]])
         offsets, vecs = [], []
         for run, trail, dot, body in robots:
@@ -171,7 +181,7 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
         stamp.set_text(f"t = {rec.t[i]:7.1f} s")
         return []
 
-    moving: list[Any] = [a for _, body, infl in obs_patches for a in (body, infl)]
+    moving: list[Any] = [a for _, _, artists in movers for a in artists]
     moving += [obs_dots, goal, quiver, stamp, start]  # start: static, but above the trails
     moving += [a for _, trail, dot, body in robots for a in (trail, dot, body)]
     _write_gif(fig, update, frames, out, fps, colours, progress, moving if blit else (),

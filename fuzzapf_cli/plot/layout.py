@@ -34,14 +34,17 @@ from .style import (
 
 
 def body_reach(ob: Any) -> float:
-    """How far obstacle `ob`'s body extends from its reference point (scenario units): a
-    disc's radius, a polygon's farthest vertex; 0 for a map (views follow the paths, the
-    map is drawn under them)."""
-    if ob.kind == "disc":
-        return float(ob.radius)
-    if ob.kind == "map":
-        return 0.0
-    return float(ob.shape().reach()[0])
+    """How far obstacle `ob`'s body extends from its reference point (scenario units), as
+    its shape says; 0 for a backdrop (a map: views follow the paths, the map is drawn
+    under them)."""
+    shape = ob.shape()
+    return 0.0 if shape.backdrop else float(np.max(shape.reach()))
+
+
+def is_backdrop(ob: Any) -> bool:
+    """True for a body that is the world itself (geometry `Shape.backdrop`: a map)."""
+    return bool(ob.shape().backdrop)
+
 
 def check_panels(panels: Sequence[str]) -> tuple[str, ...]:
     out: list[str] = []
@@ -166,7 +169,7 @@ def extent(runs: Sequence[PlotRun], frozen: int | None = None, pad: float = 0.06
         reach += [scn.robot.radius, scn.goal.tolerance]
         rows = [0] if frozen is None else [0, min(frozen, len(rec) - 1)]
         for j, ob in enumerate(scn.obstacles):
-            if ob.kind == "map":
+            if is_backdrop(ob):
                 continue
             pts.append(rec.obstacles[rows, j])
             reach.append(body_reach(ob) + ob.influence)
@@ -191,7 +194,7 @@ def zoom_region(runs: Sequence[PlotRun], view: Box, max_share: float = 0.3) -> B
             pts.append(rec.robot[rows])
             reach.append(scn.robot.radius)
             for j, ob in enumerate(scn.obstacles):
-                if near[:, j].any() and ob.kind != "map":
+                if near[:, j].any() and not is_backdrop(ob):
                     pts.append(rec.obstacles[near[:, j], j])
                     reach.append(body_reach(ob))
     if not pts:
@@ -212,7 +215,7 @@ def zoom_frozen(run: PlotRun, i: int, view: Box, max_share: float = 0.3) -> Box 
     rec, scn = run.record, run.scenario
     pts, reach = [rec.robot[i : i + 1]], [scn.robot.radius]
     for j, ob in enumerate(scn.obstacles):
-        if rec.clearance[i, j] < 2 * ob.influence and ob.kind != "map":
+        if rec.clearance[i, j] < 2 * ob.influence and not is_backdrop(ob):
             pts.append(rec.obstacles[i : i + 1, j])
             reach.append(body_reach(ob) + ob.influence)
     if len(pts) == 1:
@@ -242,7 +245,7 @@ def corners_by_emptiness(runs: Sequence[PlotRun], view: Box,
         rec, scn = run.record, run.scenario
         pieces += [(rec.robot, 1.0), (rec.goal, 1.0)]
         for j, ob in enumerate(scn.obstacles):
-            if ob.kind == "map":
+            if is_backdrop(ob):
                 continue
             pieces.append((rec.obstacles[:, j], 0.2))
             pieces.append((rec.obstacles[0, j] + (body_reach(ob) + ob.influence) * ring, 1.0))

@@ -16,6 +16,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
 from .declutter import Label, planned_legend, ring_spots, time_stamp_spots
 from .layout import (
     body_reach,
+    is_backdrop,
     is_moving,
     longest_run,
     marker_indices,
@@ -31,33 +32,15 @@ from .style import COLLISION_COLOUR, GOAL_COLOUR, MAX_NAMED, OBSTACLE_GREY, Floa
 GOAL_MS, GOAL_Z = 7.5, 8.5
 
 
-def _draw_disc(ax: Axes, centre: Sequence[float], radius: float, influence: float,
-               colour: str, *, faint: bool = False) -> None:
-    from matplotlib.patches import Circle
-
-    alpha = 0.35 if faint else 1.0
-    ax.add_patch(Circle(centre, radius, facecolor=colour, edgecolor=colour, alpha=0.3 * alpha,
-                        lw=0, zorder=2))
-    ax.add_patch(Circle(centre, radius, facecolor="none", edgecolor=colour, alpha=alpha,
-                        lw=1.2, zorder=3))
-    # ρ0 is measured from the obstacle's surface (scenario schema), hence radius + influence
-    ax.add_patch(Circle(centre, radius + influence, facecolor="none", edgecolor=colour,
-                        alpha=0.8 * alpha, lw=0.9, ls=(0, (4, 3)), zorder=2))
-
-
 def _draw_body(ax: Axes, scn: Scenario, j: int, centre: Sequence[float], colour: str, *,
                faint: bool = False) -> None:
-    """Obstacle j at `centre`: a disc here (the paper's figures, unchanged), any other
-    shape by its own drawing (geometry)."""
-    ob = scn.obstacles[j]
-    if ob.kind == "disc":
-        _draw_disc(ax, centre, ob.radius, ob.influence, colour, faint=faint)
-    elif ob.kind == "map":
-        if not faint:  # the map is static: drawn once, under everything
-            ob.shape().draw(ax, 0, centre, ob.influence, colour)
-    else:
-        ob.shape().draw(ax, 0, centre, ob.influence, colour, alpha=0.35 if faint else 1.0,
-                        zorder=2)
+    """Obstacle j at `centre`, drawn by its shape (geometry `Shape.draw`); a backdrop (a
+    map) only once, under everything."""
+    shape = scn.obstacles[j].shape()
+    if shape.backdrop and faint:
+        return
+    shape.draw(ax, 0, centre, scn.obstacles[j].influence, colour,
+               alpha=0.35 if faint else 1.0, zorder=2)
 
 
 def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
@@ -94,7 +77,7 @@ def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
         c = obstacle_colours[j]
         track = rec.obstacles[:, j]
         _draw_body(ax, scn, j, track[first], c)
-        if ob.kind == "map":
+        if is_backdrop(ob):
             continue
         if len(scn.obstacles) > MAX_NAMED:
             # crowded: names below the influence circles would overlap; the index (as in
