@@ -38,8 +38,8 @@ TABLES = {"eta": [r.split() for r in TABLE_1], "k_v_rep": [r.split() for r in TA
 THETA_CENTRES = [-math.pi, -3 * math.pi / 4, -math.pi / 2, -math.pi / 4, 0.0,
                  math.pi / 4, math.pi / 2, 3 * math.pi / 4]
 
-settings.register_profile("fuzzy", deadline=None, max_examples=60)
-settings.load_profile("fuzzy")
+#: This module's example budget (over the session profile that tests/conftest.py loads).
+EXAMPLES = settings(max_examples=60)
 
 
 #: Shared by the hypothesis tests (controllers are read-only after construction).
@@ -164,6 +164,7 @@ def test_aliases_bd_and_ba_accepted() -> None:
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 
 
+@EXAMPLES
 @given(st.sampled_from(["eta", "k_v_rep"]), finite.filter(lambda v: abs(v) < 1e6),
        finite.filter(lambda v: abs(v) < 1e6))
 def test_output_inside_universe(key: str, x1: float, x2: float) -> None:
@@ -175,6 +176,7 @@ def test_output_inside_universe(key: str, x1: float, x2: float) -> None:
     assert lo - 1e-3 <= out <= hi
 
 
+@EXAMPLES
 @given(st.sampled_from(["eta", "k_v_rep"]), st.floats(-1.5, 2.5),
        st.floats(-math.pi, math.pi), st.integers(-3, 3))
 def test_theta_periodic(key: str, x1: float, theta: float, turns: int) -> None:
@@ -193,6 +195,7 @@ def test_nh_at_minus_and_plus_pi_agree(ctls: dict[str, Controller], key: str) ->
     assert mu[0, 0] == pytest.approx(1.0)  # NH peaks at both ends
 
 
+@EXAMPLES
 @given(st.sampled_from(["eta", "k_v_rep"]), st.floats(-50, 50), st.floats(-7, 7))
 def test_clipping_outside_universe(key: str, x1: float, theta: float) -> None:
     c = PAPER[key]

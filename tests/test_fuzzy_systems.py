@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 
 from fuzzapf_cli.fuzzy import Controller, FuzzySystem, paper_controllers
 
-settings.register_profile("fuzzy_systems", deadline=None, max_examples=40)
-settings.load_profile("fuzzy_systems")
+#: This module's example budget (over the session profile that tests/conftest.py loads).
+EXAMPLES = settings(max_examples=40)
 
 # --------------------------------------------------------------------------- reference
 
@@ -374,6 +374,7 @@ def test_periodic_inputs_match_brute_force_and_repeat() -> None:
         np.testing.assert_allclose(c.evaluate(th + k * tau), got, rtol=0, atol=1e-6)
 
 
+@EXAMPLES
 @given(st.floats(-1e300, 1e300, allow_nan=False), st.floats(-1e300, 1e300, allow_nan=False))
 def test_any_finite_theta_stays_in_the_attainable_range(d: float, theta: float) -> None:
     """A huge θ is wrapped once into the period, so every set sees the same reduced angle
