@@ -1,7 +1,8 @@
 """Baseline for benchmarks/fuzzy_bench.py: the two-input, one-output Mamdani engine as it was
 before the general engine (commit 7b792fa, fuzzapf_cli/fuzzy.py), kept verbatim but for its
-imports (its layer-cake tables and centroid weights, unchanged, come from the package) so that
-old and new are timed in one run. Not used by the package."""
+imports (its centroid weights, unchanged, come from the package), with the layer cake as it
+was before issue 13 (below, verbatim: binary search over all envelopes, dense sums below 3
+points), so that old and new are timed in one run. Not used by the package."""
 
 from __future__ import annotations
 
@@ -11,7 +12,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzapf_cli.fuzzy.defuzzify import Grid
-from fuzzapf_cli.fuzzy.layer_cake import LayerCake as _LayerCake  # unchanged by the move
 from fuzzapf_cli.fuzzy.spec import FuzzySystem as ControllerSpec
 from fuzzapf_cli.fuzzy.spec import FuzzyVariable, GaussSet, TriSet
 
@@ -24,6 +24,69 @@ _CHUNK = 4096
 _DENSE_SAMPLES = 1 << 18
 #: Below this many points the dense aggregation is faster than the layer-cake's fixed cost.
 _CAKE_MIN = 3
+
+class _LayerCake:
+    """Area and moment of the sampled aggregate max_s min(w_s, μ_s(y_i)) in O(u log N) per point.
+
+    Layer-cake identity: with the strengths sorted w_(1) ≥ … ≥ w_(u), w_(u+1) = 0, and S_j the
+    sets of the j largest, agg_i = Σ_j [min(G_j(i), w_(j)) − min(G_j(i), w_(j+1))], where
+    G_j = max_{s ∈ S_j} μ_s is the upper envelope of S_j. Any linear functional Σ_i W_i agg_i
+    (area, moment) is then Σ_j [H_j(w_(j)) − H_j(w_(j+1))] with H_S(c) = Σ_i W_i min(G_S(i), c),
+    which is read off the sorted envelope values and their prefix sums. The result equals the
+    dense sum up to rounding; the tables hold 2^u − 1 envelopes of N samples.
+
+    Ties among the strengths may be ordered either way: a term with w_(j) = w_(j+1) is exactly
+    0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
+    """
+
+    __slots__ = ("_bits", "_hi_lo", "_keys", "_masks_of", "_sign", "_tab")
+
+    #: Table budget (envelopes × samples); beyond it the dense aggregation is used.
+    MAX_ENTRIES = 1 << 19
+
+    def __init__(self, mu: FloatArray, weights: FloatArray) -> None:
+        u, n = mu.shape
+        masks = np.arange(1, 1 << u)
+        member = ((masks[:, None] >> np.arange(u)) & 1).astype(bool)  # (M, u)
+        env = np.max(np.where(member[:, :, None], mu[None], 0.0), axis=1)  # (M, N), μ >= 0
+        order = np.argsort(env, axis=1, kind="stable")
+        g = np.take_along_axis(env, order, axis=1)
+        w = weights[order]  # (M, N, 2): area and moment weights in envelope order
+        # H_S(c) = Q_S(r) + c·R_S(r), r = number of envelope values below c: Q is the prefix
+        # sum of W·g, R the suffix sum of W. One row per (envelope, r), so a lookup is a
+        # single gather; row r_global + mask, with r_global the position in the key array.
+        q = np.zeros((len(masks), n + 1, 2))
+        q[:, 1:] = np.cumsum(w * g[:, :, None], axis=1)
+        p = np.zeros_like(q)
+        p[:, 1:] = np.cumsum(w, axis=1)
+        r_suffix = p[:, n:] - p
+        tab = np.concatenate([q, r_suffix], axis=2).reshape(-1, 4)
+        self._tab = np.concatenate([np.zeros((1, 4)), tab])  # a dummy row: mask m >= 1
+        # one sorted key array for all envelopes: 2·mask + g keeps segments apart (0 <= g <= 1)
+        self._keys = (2.0 * masks[:, None] + g).ravel()
+        self._bits = np.left_shift(1, np.arange(u))
+        # queries: the upper ends w_(j) with S_j (j = 1..u), then the lower ends w_(j+1) with
+        # S_j (j = 1..u−1; H(0) = 0 for j = u is dropped), with signs + and −
+        self._hi_lo = np.concatenate([np.arange(u), np.arange(1, u)])
+        self._masks_of = np.concatenate([np.arange(u), np.arange(u - 1)])
+        self._sign = np.concatenate([np.ones(u), -np.ones(u - 1)])
+
+    @classmethod
+    def build(cls, mu: FloatArray, weights: FloatArray) -> _LayerCake | None:
+        u, n = mu.shape
+        if ((1 << u) - 1) * (n + 1) > cls.MAX_ENTRIES:
+            return None
+        return cls(mu, weights)
+
+    def area_moment(self, w: FloatArray) -> FloatArray:
+        """(2, k) area and moment for (k, u) set strengths w in [0, 1]."""
+        order = np.argsort(w, axis=1)[:, ::-1]
+        c = np.sort(w, axis=1)[:, ::-1][:, self._hi_lo]  # descending strengths as queried
+        m = np.bitwise_or.accumulate(self._bits[order], axis=1)[:, self._masks_of]
+        t = self._tab[np.searchsorted(self._keys, 2.0 * m + c) + m]  # (k, 2u − 1, 4)
+        h = t[..., :2] + c[..., None] * t[..., 2:]
+        return (self._sign @ h).T
+
 
 #: Keys of the paper's controllers, in the order of section 3.2.
 CONTROLLER_KEYS: tuple[str, str] = ("eta", "k_v_rep")

@@ -7,6 +7,8 @@ Times, on the same controllers and the same random points, in one run:
 * scikit-fuzzy 0.5 ``ControlSystemSimulation``, point by point (the reference);
 * ``fuzzapf_cli.fuzzy.Controller.evaluate`` on one batch of all points, and called once per
   point with a single value (the planners' k = 1 case) — old engine and new, side by side;
+* ``planner.fuzzy.evaluation: table`` (bilinear lookup tables of 257², 513², 1025² nodes):
+  build time, batched time against the exact evaluation, and the largest error;
 * a 3-input, 1-output Mamdani system (5 triangular sets per input, 125 rules, min–max,
   centroid over 1001 samples) batched; and pyfuzzylite's array mode on the same system
   (``engine.input_values = …; engine.process()``) if pyfuzzylite is installed (it is not a
@@ -176,7 +178,7 @@ def main() -> None:
             ts = best_of(run_single, 3) / n_single
             prev = times.get(name, (math.inf, math.inf))
             times[name] = (min(prev[0], tb), min(prev[1], ts))
-    same = np.array_equal(base.evaluate(x1, x2), ctl.evaluate(x1, x2))
+    same = float(np.abs(base.evaluate(x1, x2) - ctl.evaluate(x1, x2)).max())
     diff = np.abs(out[:n_sk] - ref).max()
 
     print(f"scikit-fuzzy {skfuzzy.__version__} point by point ({n_sk} points): "
@@ -186,13 +188,29 @@ def main() -> None:
         print(f"fuzzapf {name} engine: batched ({args.points} points) {tb * 1e6:7.3f} µs/point "
               f"(speed-up {t_sk / tb:,.0f}x), single calls ({n_single}) {ts * 1e6:6.1f} µs/call")
     (ob, os_), (nb, ns) = times["old"], times["new"]
-    print(f"new / old: batched {nb / ob:.2f}, single call {ns / os_:.2f}; outputs identical: "
-          f"{same}")
+    print(f"new / old: batched {nb / ob:.2f}, single call {ns / os_:.2f}; max |new - old| "
+          f"{same:.1e} (rounding: the old one's dense sums for < 3 points and rounded keys)")
     lo, hi = spec.output.universe
     print(f"max |fuzzapf - skfuzzy| on {n_sk} points: {diff:.2e} "
           f"({diff / (hi - lo):.1e} of the output range)")
+    tables(ctl, x1, x2, nb)
     general_system(args.points, rng)
     centroid_errors(ctl, 400, rng)
+
+
+def tables(ctl: Controller, x1: np.ndarray, x2: np.ndarray, exact_s: float) -> None:
+    """`planner.fuzzy.evaluation: table`: build time, speed against the exact batched
+    evaluation (`exact_s` s/point, this run) and the measured maximum error."""
+    from fuzzapf_cli.fuzzy.table import TableController, table_error
+
+    for n in (257, 513, 1025):
+        t0 = time.perf_counter()
+        tab = TableController(ctl, (n, n))
+        build = time.perf_counter() - t0
+        t = best_of(lambda tab=tab: tab.evaluate(x1, x2), 5) / x1.size
+        print(f"table {n}x{n}: built in {build:.2f} s, {t * 1e9:5.0f} ns/point batched "
+              f"({exact_s / t:4.1f}x the exact), max error {table_error(tab):.3f} "
+              "(200,000 random points + every cell centre)")
 
 
 if __name__ == "__main__":

@@ -474,3 +474,82 @@ def test_sorted_rows_rank_is_searchsorted(rows: list[list[float]], queries: list
     got = SortedRows(table).rank(which, q)
     want = [np.searchsorted(table[r], v) for r, v in zip(which, q, strict=True)]
     np.testing.assert_array_equal(got, want)
+
+
+# --------------------------------------------------------------------------- lookup tables
+
+#: The measured error of the default 513 × 513 tables (docs/model.md, "Lookup tables"),
+#: with a little room for other random points.
+TABLE_ERROR = 0.16
+
+
+@pytest.fixture(scope="module")
+def tables() -> dict[str, Any]:
+    from fuzzapf_cli.fuzzy import shared_evaluators
+
+    cfg = FuzzyConfig.model_validate({"evaluation": "table"})
+    assert cfg.table_size == (513, 513)
+    return shared_evaluators(cfg)
+
+
+def test_table_equals_the_controller_at_its_nodes_and_within_its_bound(
+        tables: dict[str, Any]) -> None:
+    from fuzzapf_cli.fuzzy.table import table_error
+
+    for key, tab in tables.items():
+        ctl = PAPER[key]
+        (lo, hi), (tlo, _) = ctl.spec.inputs[0].universe, ctl.spec.inputs[1].universe
+        x = np.linspace(lo, hi, 513)[::37]
+        th = tlo + np.linspace(0.0, TWO_PI, 513)[::41]
+        xx, tt = np.meshgrid(x, th)
+        np.testing.assert_allclose(tab.evaluate(xx, tt), ctl.evaluate(xx, tt), rtol=0,
+                                   atol=1e-12)
+        err = table_error(tab, points=20_000, seed=3)
+        assert 0.01 < err <= TABLE_ERROR, (key, err)  # an approximation, and a small one
+        # inputs outside the universe are clipped or wrapped as the controller does
+        assert tab.evaluate(7.0, 0.3 + 3 * TWO_PI) == pytest.approx(
+            tab.evaluate(hi, 0.3), abs=1e-9)
+        assert abs(tab.evaluate(-3.0, -0.4) - ctl.evaluate(-3.0, -0.4)) <= TABLE_ERROR
+        assert math.isnan(tab.evaluate(math.nan, 0.0))
+
+
+@given(st.sampled_from(["eta", "k_v_rep"]), st.floats(-1.5, 2.5), st.floats(-7.0, 7.0),
+       st.integers(1, 3000), st.integers(0, 2**31))
+def test_tables_are_batch_invariant(tables: dict[str, Any], key: str, x: float,
+                                    theta: float, n: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    batch = rng.uniform(-4, 4, (2, n))
+    at = int(rng.integers(n))
+    batch[:, at] = x, theta
+    assert tables[key].evaluate(*batch)[at] == tables[key].evaluate(x, theta)
+
+
+def test_run_honours_evaluation_table() -> None:
+    """`planner.fuzzy.evaluation: table` reaches the planner of `run` (simulate): the first
+    step's gains come from the tables, within their error of the exact ones."""
+    from fuzzapf_cli.engine import simulate
+    from fuzzapf_cli.scenario import bundled_scenarios, load_scenario
+
+    scn = load_scenario(bundled_scenarios()["head_on"])
+    tab = scn.model_copy(update={"planner": scn.planner.model_copy(update={
+        "fuzzy": FuzzyConfig.model_validate({"evaluation": "table"})})})
+    exact, approx = simulate(scn, "fuzzy").record, simulate(tab, "fuzzy").record
+    first = np.abs(approx.eta[0] - exact.eta[0]).max()
+    assert 0.0 < first <= TABLE_ERROR
+
+
+@pytest.mark.parametrize(("block", "message"), [
+    ("{evaluation: lookup}", "s.yaml:3:44: planner.fuzzy.evaluation: must be one of 'exact' or "
+                             "'table', got 'lookup'"),
+    ("{evaluation: table, table_size: [513]}", "s.yaml:3:63: planner.fuzzy.table_size: must "
+                                               "have exactly 2 numbers, got 1: [513]"),
+    ("{table_size: [513, 1]}", "s.yaml:3:50: planner.fuzzy.table_size[1]: must be >= 2, got 1"),
+])
+def test_table_settings_are_located(block: str, message: str) -> None:
+    from fuzzapf_cli.scenario import ScenarioError, parse_scenario
+
+    text = ("robot: {start: [0, 0]}\ngoal: {position: [9, 0]}\n"
+            f"planner: {{kind: fuzzy, fuzzy: {block}}}\n")
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(text, "s.yaml")
+    assert message in str(info.value)

@@ -8,6 +8,10 @@
 # Table 1 is printed with row "FD" and cell "LA"; the text calls them "BD" and "BA":
 # both spellings are accepted (aliases).
 resolution: 1001
+# exact: the controllers evaluated per obstacle and step; table: bilinear interpolation in a
+# table of exact values with table_size nodes per input (docs/model.md, "Lookup tables")
+evaluation: exact
+table_size: [513, 513]
 eta:
   inputs:
     - name: d

@@ -8,6 +8,7 @@ The package depends on nothing above it. Its rooms:
 * :mod:`.defuzzify` — the registry of defuzzifiers;
 * :mod:`.layer_cake` — the exact min–max centroid from sorted tables;
 * :mod:`.controller` — :class:`Controller`, the compiled evaluator;
+* :mod:`.table` — a two-input controller as a lookup table (an explicit approximation);
 * :mod:`.paper` — the paper's two controllers as data;
 * :mod:`.formats` — MATLAB ``.fis`` and fuzzylite ``.fll`` import/export, by file suffix.
 """
@@ -26,6 +27,7 @@ from .paper import (
     paper_fuzzy,
     paper_fuzzy_spec,
     shared_controllers,
+    shared_evaluators,
 )
 from .spec import (
     FuzzySet,
@@ -60,4 +62,5 @@ __all__ = [
     "paper_fuzzy",
     "paper_fuzzy_spec",
     "shared_controllers",
+    "shared_evaluators",
 ]

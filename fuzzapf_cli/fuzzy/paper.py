@@ -12,7 +12,7 @@ import json
 from functools import cache, lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Union
+from typing import Annotated, Any, Literal, Union
 
 import yaml
 from pydantic import (
@@ -28,6 +28,7 @@ from pydantic import (
 from ..errors import Located
 from .controller import Controller
 from .spec import SET_TAGS, FuzzySystem, Model, with_inputs
+from .table import TableController
 
 #: What a scenario may give for either controller: a full spec. (Kept as the scenario
 #: schema's name for it; any FuzzySystem with two inputs and one output.)
@@ -103,6 +104,16 @@ class FuzzyConfig(Model):
 
     resolution: Annotated[int, BeforeValidator(_whole), Field(strict=True, ge=11, le=100_001)] = (
         Field(description="Samples of each output universe for the centroid."))
+    evaluation: Literal["exact", "table"] = Field(
+        description="exact: each controller evaluated for every obstacle and step (the "
+        "model); table: read from a table of the exact values by bilinear interpolation "
+        "(faster, an approximation: docs/model.md, 'Lookup tables', gives its error).")
+    table_size: tuple[Annotated[int, BeforeValidator(_whole), Field(strict=True, ge=2,
+                                                                    le=4097)],
+                      Annotated[int, BeforeValidator(_whole), Field(strict=True, ge=2,
+                                                                    le=4097)]] = Field(
+        description="With evaluation: table, the nodes per input (first input, then theta); "
+        "the error falls like the node spacing.")
     # always a FuzzySystem once loaded: a file reference is replaced by the file's system
     eta: ControllerRef = Field(description="Controller 1: (d, theta) -> eta. Table 1. Or "
                                "{file: X.fis|X.fll, inputs: {d: NAME, theta: NAME}}.")
@@ -254,6 +265,21 @@ def shared_controllers(cfg: FuzzyConfig) -> dict[str, Controller]:
     between runs. Their arrays are read-only; do not change their `spec` either.
     """
     return dict(_compiled(cfg.model_dump_json(by_alias=True)))
+
+
+def shared_evaluators(cfg: FuzzyConfig) -> dict[str, Controller | TableController]:
+    """What the planner evaluates, keyed "eta" and "k_v_rep": the shared controllers, or
+    with ``evaluation: table`` their lookup tables (built once per configuration)."""
+    if cfg.evaluation == "exact":
+        return shared_controllers(cfg)
+    return dict(_tables(cfg.model_dump_json(by_alias=True)))
+
+
+@lru_cache(maxsize=8)
+def _tables(cfg_json: str) -> tuple[tuple[str, TableController], ...]:
+    size = tuple(json.loads(cfg_json)["table_size"])
+    return tuple((key, TableController(ctl, size))  # type: ignore[arg-type]
+                 for key, ctl in _compiled(cfg_json))
 
 
 @lru_cache(maxsize=64)

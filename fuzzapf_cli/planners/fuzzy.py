@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..fuzzy import Controller, shared_controllers
+from ..fuzzy import shared_evaluators
 from .apf import APF_CHANNELS, fuzzy_inputs, reference_direction
 from .improved import ImprovedPlanner
 from .registry import register
@@ -26,7 +26,7 @@ class FuzzyPlanner(ImprovedPlanner):
 
     def __init__(self, cfg) -> None:  # type: ignore[no-untyped-def]
         super().__init__(cfg)
-        ctl: dict[str, Controller] = shared_controllers(cfg.fuzzy)
+        ctl = shared_evaluators(cfg.fuzzy)  # controllers, or their tables
         self.eta_ctl, self.k_v_ctl = ctl["eta"], ctl["k_v_rep"]
 
     @property
