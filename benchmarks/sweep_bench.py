@@ -60,6 +60,12 @@ def acting(k: int, steps: int, seed: int) -> Scenario:
         "obstacles": obs, "sim": {"max_steps": steps}})
 
 
+def with_tables(scns: list[Scenario]) -> list[Scenario]:
+    """The same worlds with the fuzzy controllers read from lookup tables."""
+    return [s.model_copy(update={"planner": s.planner.model_copy(update={
+        "fuzzy": s.planner.fuzzy.model_copy(update={"evaluation": "table"})})}) for s in scns]
+
+
 def lockstep(planner: str, scns: list[Scenario]) -> float:
     """Episode-steps/s of `engine.lockstep_metrics`, as sweeps call it."""
     t0 = time.perf_counter()
@@ -118,6 +124,9 @@ def main() -> None:
             rate = lockstep(planner, scns)
             print(f"lockstep {planner}, {label}: {rate:,.0f} episode-steps/s = "
                   f"{rate / base:.2f}x the floor (goal >= {goal}x)")
+        rate = lockstep("fuzzy", with_tables(scns))
+        print(f"lockstep fuzzy (planner.fuzzy.evaluation: table, an approximation), {label}: "
+              f"{rate:,.0f} episode-steps/s = {rate / base:.2f}x the floor")
 
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
