@@ -269,15 +269,28 @@ class DiffDrive(Drive):
             turn = turn + 2 * self.v_cap / self.max_accel
         self.window_s = np.maximum(window_s, 2 * turn)
         self._next: tuple[FloatArray, FloatArray, FloatArray] | None = None
+        self._twist: tuple[FloatArray, FloatArray] | None = None  # `request_twist`
+
+    def request_twist(self, lin: FloatArray, omega: FloatArray) -> None:
+        """A planner that searches this model's own commands (DWA's (v, ω) window) hands
+        them over, (E,) each: the coming step's `command` applies them instead of the
+        heading controller, if that step takes the planner's command (an escape's direction
+        does not); either way the request ends with that step."""
+        self._twist = (lin, omega)
 
     def command(self, total: FloatArray, f_mag: FloatArray | float, v: FloatArray,
                 dt: float, commanded: bool = False) -> FloatArray:
         total = total.reshape(v.shape)  # one episode's resultant comes without its axis
-        # a commanded velocity (orca, dwa) steers the same way, at most at its own speed
-        cap = (np.minimum(self.v_cap, np.hypot(total[:, 0], total[:, 1])) if commanded
-               else self.v_cap)
-        v_star, w_star = heading_control(total, self.heading, self.k_heading, self.max_omega,
-                                         cap)
+        twist, self._twist = self._twist, None
+        if commanded and twist is not None:
+            v_star, w_star = twist
+        else:
+            # a commanded velocity (orca, dwa on the point's terms) steers the same way, at
+            # most at its own speed
+            cap = (np.minimum(self.v_cap, np.hypot(total[:, 0], total[:, 1])) if commanded
+                   else self.v_cap)
+            v_star, w_star = heading_control(total, self.heading, self.k_heading,
+                                             self.max_omega, cap)
         lin = rate_limit(v_star, self.lin, self.max_accel, dt)
         omega = rate_limit(w_star, self.omega, self.max_alpha, dt)
         h = wrap_angle(self.heading + omega * dt)
@@ -295,6 +308,8 @@ class DiffDrive(Drive):
             a = getattr(self, name)
             if a is not None:
                 setattr(self, name, a[keep])
+        if self._twist is not None:  # episodes ended between the request and the command
+            self._twist = (self._twist[0][keep], self._twist[1][keep])
 
     def limits(self) -> dict[str, FloatArray | None]:
         return {"max_v": self.max_v, "max_omega": self.max_omega, "max_accel": self.max_accel,

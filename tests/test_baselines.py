@@ -299,3 +299,97 @@ def test_compare_runs_the_baselines_beside_the_apf_planners(cli: Callable):
     got = {r["planner"]: r["outcome"] for r in json.loads(result.stdout)["results"]}
     assert got == {"traditional": "reached", "fuzzy": "reached", "orca": "reached",
                    "dwa": "reached"}
+
+
+# ---------------------------------------------------------------- DWA's (v, ω) on diff drive
+
+DIFF = {"model": "diff_drive", "max_omega": 0.6, "max_accel": 0.2, "max_alpha": 0.8}
+#: crossing the line to the goal at 0.3 units/s (the robot's top speed is 0.5) when the
+#: robot gets there; one as fast as the robot traps DWA's held arcs beside it (docs/model.md)
+CROSSING_DD = [{"position": [15, -9], "velocity": [0, 0.3], "radius": 0.5}]
+
+
+def _dd(obstacles: list[dict] | None = None, **kinematics: object) -> Scenario:
+    return _scn(obstacles, kinematics={**DIFF, **kinematics})
+
+
+def _twists(run) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    """The forward speed and turn rate of every step of a diff-drive run (scenario units)."""
+    from fuzzapf_cli.kinematics import wrap_angle
+
+    v = run.record.robot_vel[1:]
+    dt = run.scenario.sim.dt
+    return np.hypot(v[:, 0], v[:, 1]), wrap_angle(np.diff(run.record.heading)) / dt
+
+
+def test_dwa_searches_v_omega_within_the_diff_drive_limits():
+    run = simulate(_dd(CROSSING_DD, max_v=0.4), "dwa")
+    assert run.metrics.outcome == "reached", run.metrics.reason
+    lin, omega = _twists(run)
+    dt = run.scenario.sim.dt
+    tol = 1e-9
+    assert (lin >= 0).all() and (lin <= 0.4 * (1 + tol)).all() and lin.max() > 0.39
+    assert (np.abs(omega) <= DIFF["max_omega"] * (1 + tol)).all()
+    assert (np.abs(np.diff(lin)) <= DIFF["max_accel"] * dt * (1 + 1e-6) + 1e-12).all()
+    assert (np.abs(np.diff(omega)) <= DIFF["max_alpha"] * dt * (1 + 1e-6) + 1e-9).all()
+
+
+def test_dwa_on_diff_drive_reaches_the_goal_in_open_space():
+    run = simulate(_dd(), "dwa")
+    assert run.metrics.outcome == "reached", run.metrics.reason
+    assert run.metrics.path_length == pytest.approx(30.0, abs=0.6)
+
+
+def test_dwa_on_diff_drive_avoids_a_crossing_obstacle():
+    t = np.arange(0.0, 60.0, 0.01)  # straight on at its speed it would hit the crosser
+    assert (np.hypot(0.5 * t - 15, 0.3 * t - 9) - 1.0).min() < 0
+    run = simulate(_dd(CROSSING_DD), "dwa")
+    assert run.metrics.outcome == "reached", run.metrics.reason
+    assert run.metrics.min_clearance > 0.05
+
+
+def test_dwa_commands_v_omega_directly_and_records_its_decisions():
+    """The robot turns by exactly the ω DWA chose (no heading controller in between), and
+    the record's channels are the decisions made during the run."""
+    from fuzzapf_cli.kinematics import wrap_angle
+    from fuzzapf_cli.planners.dwa import DwaPlanner
+
+    scn = _dd(CROSSING_DD, k_heading=0.01)  # a heading controller this weak would not turn
+    planner = make_planner(scn.planner, "dwa")
+    assert isinstance(planner, DwaPlanner)
+    chosen: list[np.ndarray] = []
+    original = planner.decide
+
+    def spy(w, details=True):  # type: ignore[no-untyped-def]
+        d = original(w, details)
+        if w.drive is not None:
+            chosen.append(d.twist.copy())
+        return d
+
+    planner.decide = spy  # type: ignore[method-assign]
+    run = simulate(scn, planner)
+    assert run.metrics.outcome == "reached", run.metrics.reason
+    twist = np.array(chosen[:len(run.record) - 1])
+    heading = run.record.heading
+    dt = scn.sim.dt
+    np.testing.assert_allclose(wrap_angle(heading[:-1] + twist[:, 1] * dt), heading[1:],
+                               atol=1e-12)
+    m = motion_of(scn).m
+    v = run.record.robot_vel[1:] * m
+    np.testing.assert_allclose(np.hypot(v[:, 0], v[:, 1]), twist[:, 0], rtol=1e-12,
+                               atol=1e-15)
+    np.testing.assert_array_equal(run.record.channels["velocity"] / scn.planner.length_unit,
+                                  run.record.f_total)
+
+
+def test_dwa_on_diff_drive_in_lockstep_equals_each_episode_alone():
+    scns = [_dd(CROSSING_DD), _dd([{"position": [12, 1], "velocity": [-0.2, 0.0]}]),
+            _dd([{"position": [8, -0.5]}])]
+    planner = make_planner(scns[0].planner, "dwa")
+    for scn, run in zip(scns, simulate_lockstep(scns, planner), strict=True):
+        alone = simulate(scn, planner)
+        assert run.metrics == alone.metrics
+        for name, want in alone.record.arrays().items():
+            np.testing.assert_array_equal(getattr(run.record, name), want, err_msg=name)
+        for name, want in alone.record.channels.items():
+            np.testing.assert_array_equal(run.record.channels[name], want, err_msg=name)

@@ -1,8 +1,10 @@
-"""The dynamic window approach (DWA) for the holonomic point robot (docs/model.md, "DWA").
+"""The dynamic window approach (DWA) (docs/model.md, "DWA").
 
 Fox, Burgard & Thrun, "The dynamic window approach to collision avoidance", IEEE Robotics &
 Automation Magazine 4(1):23–33, 1997. Their robot is synchro-drive and DWA searches its
-(v, ω); this simulator's robot is a holonomic point, so DWA searches (v_x, v_y):
+(v, ω). DWA searches the robot's own commands: on the differential-drive robot the classic
+(v, ω) (`choose_twist`: arcs sampled at the engine's steps, the chosen (v, ω) commanded as it
+is); on the holonomic point robot (the paper's) its (v_x, v_y) (`choose`):
 
 - the **dynamic window** is every velocity reachable within one step, |v' − v| ≤ a_max·dt,
   within the speed limit |v'| ≤ v_max; without an acceleration limit, the whole speed disc.
@@ -30,7 +32,9 @@ state and of the shapes' parameters broadcast after it.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+import math
+from collections import deque
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -98,6 +102,8 @@ class Decision:
     admissible: FloatArray
     gap: FloatArray | None
     rho: FloatArray
+    #: on the differential-drive robot, the chosen (v, ω) (..., 2); None on the point
+    twist: FloatArray | None = None
 
 
 #: bodies are taken a little faster than they are when obstacles are left out, and their
@@ -138,6 +144,10 @@ class Setting:
     near_a: float
     near_b: FloatArray
     fixed: tuple[FloatArray, FloatArray, NDArray[np.bool_], FloatArray] | None
+    #: the differential drive's (v, ω) search: its turn-rate limit and α·dt (None: no
+    #: limit) and the prediction's whole steps; None on the point robot
+    turn: tuple[FloatArray, FloatArray | None] | None = None
+    steps: int = 0
 
 
 def setting_of(w: World, clearance_range: float | FloatArray, horizon: float,
@@ -162,6 +172,28 @@ def setting_of(w: World, clearance_range: float | FloatArray, horizon: float,
         fixed = (cand, cand * mo.dt, (cand != 0.0).any(axis=-1), speed)
     return Setting(n, v_max, reach, inflate, cr, radius, reach_r, horizon * SAFETY * SAFETY,
                    ((v_max * (horizon * SAFETY) + cr) * SAFETY)[:, None], fixed)
+
+
+def twist_setting_of(w: World, clearance_range: float | FloatArray, horizon: float
+                     ) -> Setting:
+    """The `Setting` of the (v, ω) search on the differential-drive robot of `w.drive`:
+    its max_v, max_accel, max_omega and max_alpha, the prediction over the horizon rounded
+    up to whole steps (the culling test takes that longer time)."""
+    mo, drive = w.motion, w.drive
+    if mo is None or drive is None:
+        raise ValueError("DWA on the differential drive needs World.motion and World.drive")
+    lim = drive.limits()
+    n = len(w.x) if w.x.ndim == 2 else 1
+    steps = max(1, math.ceil(horizon / mo.dt - 1e-9))
+    base = setting_of(w, clearance_range, steps * mo.dt, np.zeros((1, 2)))
+    accel, alpha = lim.get("max_accel"), lim.get("max_alpha")
+    return replace(base, v_max=_rows_of(lim["max_v"], n),  # type: ignore[arg-type]
+                   reach=None if accel is None else _rows_of(accel, n) * mo.dt,
+                   near_b=((_rows_of(lim["max_v"], n) * (steps * mo.dt * SAFETY)  # type: ignore[arg-type]
+                            + base.clearance_range) * SAFETY)[:, None],
+                   fixed=None, steps=steps,
+                   turn=(_rows_of(lim["max_omega"], n),  # type: ignore[arg-type]
+                         None if alpha is None else _rows_of(alpha, n) * mo.dt))
 
 
 def reachable(rho: FloatArray, o_speed: FloatArray, st: Setting) -> NDArray[np.bool_]:
@@ -198,10 +230,11 @@ def disc_gap(rel: FloatArray, disp: FloatArray, reach_r: FloatArray, radius: Flo
              inflate: FloatArray) -> tuple[FloatArray, FloatArray | None]:
     """Discs' swept gap and first contact together, with the arithmetic of
     `Disc.swept_gap` and `Disc.first_contact` (so the same bits) sharing their dot products:
-    rel (P, 2), disp (C, P, 2), radius, inflate and reach_r = radius + inflate (P,). The
-    first contact (inf where the pair does not touch) is None when no pair touches."""
+    rel (P, 2), disp (C, P, 2), radius, inflate and reach_r = radius + inflate (P,) (or any
+    shapes that broadcast so: the arcs' (C, P, N, 2) and (P, 1)). The first contact (the
+    fraction of the step; inf where the pair does not touch) is None when no pair touches."""
     d0, d1 = disp[..., 0], disp[..., 1]
-    r0, r1 = rel[:, 0], rel[:, 1]
+    r0, r1 = rel[..., 0], rel[..., 1]
     dd = d0 * d0 + d1 * d1
     ad = r0 * d0 + r1 * d1
     den = np.maximum(dd, 1e-300)
@@ -330,14 +363,160 @@ def choose(w: World, *, alpha: float, beta: float, gamma: float,
                     n_ok[0] if single else n_ok, gap, rho[0] if single else rho)
 
 
+# ------------------------------------------------------------- the differential drive
+
+
+def arc_window(lin: FloatArray, omega: FloatArray, max_v: FloatArray, max_omega: FloatArray,
+               v_reach: FloatArray | None, w_reach: FloatArray | None, n_v: int, n_w: int
+               ) -> tuple[FloatArray, FloatArray]:
+    """The (v, ω) samples (C, E) of the dynamic window of the unicycle at forward speed lin
+    and turn rate omega (E,): v in [max(0, lin − a·dt), min(max_v, lin + a·dt)] and ω in
+    [max(−Ω, ω − α·dt), min(Ω, ω + α·dt)] (v_reach = a·dt, w_reach = α·dt; None: no such
+    limit, the whole range), each on n_v (n_w) evenly spaced values including both ends;
+    C = n_v·n_w, v-major."""
+    lo_v = np.zeros_like(lin) if v_reach is None else np.maximum(lin - v_reach, 0.0)
+    hi_v = max_v if v_reach is None else np.minimum(lin + v_reach, max_v)
+    lo_w = -max_omega if w_reach is None else np.maximum(omega - w_reach, -max_omega)
+    hi_w = max_omega if w_reach is None else np.minimum(omega + w_reach, max_omega)
+    sv, sw = np.linspace(0.0, 1.0, n_v)[:, None], np.linspace(0.0, 1.0, n_w)[:, None]
+    v = lo_v + (hi_v - lo_v) * sv  # (n_v, E)
+    w = lo_w + (hi_w - lo_w) * sw  # (n_w, E)
+    return np.repeat(v, n_w, axis=0), np.tile(w, (n_v, 1))
+
+
+def arcs(heading: FloatArray, v: FloatArray, w: FloatArray, dt: float, steps: int
+         ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The unicycle's predicted motion with (v, ω) (C, E) held for `steps` steps of dt, as
+    `kinematics.unicycle_step` moves it (turn by ω·dt, then drive v·dt straight): each
+    step's heading (C, E, N), displacement (C, E, N, 2) and the offset from the start at
+    the beginning of each step (C, E, N, 2). The headings are φ + j·ω·dt in closed form
+    (the engine wraps as it goes: the same up to rounding)."""
+    j = np.arange(1, steps + 1) * dt
+    h = heading[:, None] + w[..., None] * j  # (C, E, N)
+    reach = (v * dt)[..., None]
+    step = np.stack([reach * np.cos(h), reach * np.sin(h)], axis=-1)
+    off = np.cumsum(step, axis=2)
+    before = np.concatenate([np.zeros_like(off[:, :, :1]), off[:, :, :-1]], axis=2)
+    return h, step, before
+
+
+def predict_arcs(step: FloatArray, before: FloatArray, rel: FloatArray, rho: FloatArray,
+                 obs_vel: FloatArray, shape: Shape, st: Setting, dt: float,
+                 robot_radius: float | FloatArray) -> tuple[FloatArray, FloatArray | None]:
+    """`predict` along the arcs (`arcs`: step, before (C, E, N, 2)): every step of the
+    prediction is a straight segment of the robot against the obstacle's straight motion,
+    so each segment's swept gap and first contact are the closed forms of `predict`; the
+    first contact is the fraction of the N·dt prediction."""
+    n_c, n, steps = step.shape[:3]
+    near = reachable(rho, np.hypot(obs_vel[..., 0], obs_vel[..., 1]), st)
+    if not near.any():
+        return np.ones((n_c, n)), None
+    cr = st.clearance_range
+    back = (np.arange(steps) * dt)[:, None]  # (N, 1): time at each step's start
+    if st.radius is not None:
+        pairs = _Pairs(near)
+        e, o = pairs.e, pairs.o
+        u = obs_vel[e, o][:, None, :]  # (P, 1, 2)
+        at_step = step if pairs.one else step[:, e]
+        at_before = before if pairs.one else before[:, e]
+        start = rel[e, o][:, None, :] + at_before - back * u  # (C, P, N, 2)
+        disp = at_step - dt * u
+        gap, when = disc_gap(start, disp, st.reach_r[e, o][:, None],  # type: ignore[index]
+                             st.radius[e, o][:, None], st.inflate[e][:, None])  # type: ignore[index]
+        clear = np.minimum(pairs.reduce(gap.min(axis=-1), n, np.inf) / cr, 1.0)
+        if when is None:
+            return clear, None
+        first = ((np.arange(steps) + when) / steps).min(axis=-1)  # inf stays inf
+        return clear, pairs.reduce(first, n, np.inf)
+    o_shape, o_rel, o_vel = shape, rel, obs_vel
+    if n == 1 and not near.all():
+        idx = np.flatnonzero(near[0])
+        o_shape, o_rel, o_vel = shape.take(idx), rel[:, idx], obs_vel[:, idx]
+    # (C, N, E, k', 2): the obstacles' parameters broadcast over (E, k')
+    start = (o_rel + before.transpose(0, 2, 1, 3)[..., None, :]
+             - back[:, :, None, None] * o_vel)
+    disp = step.transpose(0, 2, 1, 3)[..., None, :] - dt * o_vel
+    gap, _ = o_shape.swept_gap(start, disp, robot_radius)
+    clear = np.minimum(gap.min(axis=(1, 3)) / cr, 1.0)
+    touch = gap <= 0.0
+    if not touch.any():
+        return clear, None
+    when = o_shape.first_contact(start, disp, robot_radius)
+    frac = (np.arange(steps)[:, None, None] + when) / steps
+    return clear, np.where(touch, frac, np.inf).min(axis=(1, 3))
+
+
+def choose_twist(w: World, *, alpha: float, beta: float, gamma: float, horizon: float,
+                 rings: int, headings: int, setting: Setting, details: bool = True
+                 ) -> Decision:
+    """DWA's classic (v, ω) search on the differential-drive robot (w.drive its state):
+    the window of `arc_window` (rings + 1 speeds × headings + 1 turn rates), each sample
+    held for the horizon rounded up to whole steps along the unicycle's arcs (`arcs`), the
+    objective of `choose` with heading = 1 − |angle between the heading after one step and
+    the direction from the position after one step to the goal| / π (for every sample,
+    turning on the spot too) and velocity = v / max_v. The velocity in the decision is the
+    one the step will have, v·(cos φ', sin φ') with φ' = wrap(φ + ω·dt); `twist` is (v, ω)."""
+    from ..kinematics import wrap_angle
+
+    st, drive = setting, w.drive
+    assert drive is not None and st.turn is not None
+    single = w.x.ndim == 1
+    n, k = st.n, w.obs_pos.shape[-2]
+    dt = w.motion.dt  # type: ignore[union-attr]
+    x = w.x.reshape(n, 2)
+    goal = w.goal.reshape(n, 2) if w.goal.size == 2 * n else _rows_of(w.goal, n, (2,))
+    max_omega, w_reach = st.turn
+    v, om = arc_window(drive.lin, drive.omega, st.v_max, max_omega, st.reach, w_reach,
+                       rings + 1, headings + 1)  # type: ignore[attr-defined]
+    h, step, before = arcs(drive.heading, v, om, dt, st.steps)  # type: ignore[arg-type]
+    rel = x[:, None, :] - w.obs_pos
+    obs_vel = w.obs_vel if w.obs_vel.shape == rel.shape else _rows_of(w.obs_vel, n, (k, 2))
+    rho = w.shape.clearance(rel, w.robot_radius)[0]
+    if k:
+        clear, first = predict_arcs(step, before, rel, rho, obs_vel, w.shape, st, dt,
+                                    w.robot_radius)
+    else:
+        clear, first = np.ones(v.shape), None
+    h1 = h[..., 0]
+    to_goal = goal - (x + step[:, :, 0])
+    c1, s1 = np.cos(h1), np.sin(h1)
+    angle = np.arctan2(c1 * to_goal[..., 1] - s1 * to_goal[..., 0],
+                       c1 * to_goal[..., 0] + s1 * to_goal[..., 1])
+    head = 1.0 - np.abs(angle) / np.pi
+    speed = v / st.v_max
+    g = alpha * head + beta * np.maximum(clear, 0.0) + gamma * speed
+    best, n_ok = rank(g, first, alpha + beta + gamma + 1.0)
+    cols = np.arange(n)
+
+    def pick(a: FloatArray) -> FloatArray:
+        out = a[best, cols]
+        return out[0] if single else out
+
+    lin, turn = v[best, cols], om[best, cols]
+    after = wrap_angle(drive.heading + turn * dt)  # type: ignore[operator]
+    vel = lin[:, None] * np.stack([np.cos(after), np.sin(after)], axis=-1)
+    gap = None
+    if details:  # the chosen arc's predicted gap to every obstacle
+        ch_step = step[best, cols].transpose(1, 0, 2)[:, :, None, :]  # (N, E, 1, 2)
+        ch_before = before[best, cols].transpose(1, 0, 2)[:, :, None, :]
+        back = (np.arange(st.steps) * dt)[:, None, None, None]
+        gap = w.shape.swept_gap(rel + ch_before - back * obs_vel, ch_step - dt * obs_vel,
+                                w.robot_radius)[0].min(axis=0)
+        gap = gap[0] if single else gap
+    twist = np.stack([lin, turn], axis=-1)
+    return Decision(vel[0] if single else vel, pick(head), pick(clear), pick(speed),
+                    pick(g), n_ok[0] if single else n_ok, gap, rho[0] if single else rho,
+                    twist[0] if single else twist)
+
+
 #: rows of a record evaluated together by `forces` (bounds the (samples, rows, k) arrays)
 RECORD_CHUNK = 256
 
 
 @register("dwa")
 class DwaPlanner(Planner):
-    """The dynamic window approach (Fox, Burgard & Thrun 1997) in the holonomic robot's
-    velocity space: it commands the velocity it chooses (docs/model.md, "DWA")."""
+    """The dynamic window approach (Fox, Burgard & Thrun 1997) in the robot's own commands:
+    the point robot's velocity, the differential drive's (v, ω) (docs/model.md, "DWA")."""
 
     commands = "velocity"
     channels = (
@@ -354,6 +533,11 @@ class DwaPlanner(Planner):
     def __init__(self, cfg) -> None:  # type: ignore[no-untyped-def]
         super().__init__(cfg)
         self._key: tuple[object, object, object, tuple[int, ...], Setting] | None = None
+        # the (v, ω) decisions of the current run (its Drive), for the record: rows of
+        # (state bytes -> decisions in step order), since the record's worlds do not carry
+        # the robot's heading and turn rate
+        self._run: object = None
+        self._decided: dict[bytes, deque[tuple[FloatArray, ...]]] = {}
 
     @property
     def batch_invariant(self) -> bool:
@@ -365,37 +549,84 @@ class DwaPlanner(Planner):
         c = self.cfg.dwa
         m = w.motion.m if w.motion is not None else 1.0
         cr = c.clearance_range * np.asarray(m)
+        twist = w.drive is not None and w.drive.name == "diff_drive"
         # The engine keeps one World's motion and shape objects over a run (new ones when
         # episodes drop out): what they fix is worked out once for them.
         key = self._key
         if (key is None or key[0] is not w.motion or key[1] is not w.shape
-                or key[2] is not w.robot_radius or key[3] != np.shape(w.x)):
-            self._key = key = (w.motion, w.shape, w.robot_radius, np.shape(w.x),
-                               setting_of(w, cr, c.horizon, unit_disc_grid(c.rings,
-                                                                           c.headings)))
-        return choose(w, alpha=c.heading, beta=c.clearance, gamma=c.velocity,
-                      clearance_range=cr, horizon=c.horizon, rings=c.rings,
-                      headings=c.headings, details=details, setting=key[4])
+                or key[2] is not w.robot_radius or key[3] != (np.shape(w.x), twist)):
+            made = (twist_setting_of(w, cr, c.horizon) if twist else
+                    setting_of(w, cr, c.horizon, unit_disc_grid(c.rings, c.headings)))
+            self._key = key = (w.motion, w.shape, w.robot_radius, (np.shape(w.x), twist),
+                               made)
+        kw = dict(alpha=c.heading, beta=c.clearance, gamma=c.velocity, horizon=c.horizon,
+                  rings=c.rings, headings=c.headings, details=details, setting=key[4])
+        if twist:
+            return choose_twist(w, **kw)  # type: ignore[arg-type]
+        return choose(w, clearance_range=cr, **kw)  # type: ignore[arg-type]
 
     def resultant(self, w: World) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
-        d = self.decide(w, details=False)
+        twist = w.drive is not None and w.drive.name == "diff_drive"
+        d = self.decide(w, details=twist)
+        if twist:
+            assert d.twist is not None and w.drive is not None
+            t = d.twist.reshape(-1, 2)
+            w.drive.request_twist(t[:, 0].copy(), t[:, 1].copy())  # type: ignore[attr-defined]
+            self._keep(w, d)
         return d.velocity, d.velocity, d.rho, False
 
+    def _keep(self, w: World, d: Decision) -> None:
+        """Keep the decisions of a (v, ω) step for the record (a new run starts afresh)."""
+        if self._run is not w.drive:
+            self._run, self._decided = w.drive, {}
+        n = d.velocity.size // 2
+        cols = [np.reshape(a, (n, -1)) for a in (d.velocity, d.heading, d.clearance,
+                                                  d.speed, d.objective, d.admissible,
+                                                  d.gap, d.rho, d.twist)]
+        for key, *row in zip(_state_keys(w, n), *cols, strict=True):
+            self._decided.setdefault(key, deque()).append(tuple(row))
+
+    def _recall(self, w: World) -> Decision | None:
+        """The kept (v, ω) decisions for a record's rows, None unless every row has one."""
+        if not self._decided or w.drive is not None or w.x.ndim != 2:
+            return None
+        keys = _state_keys(w, len(w.x))
+        if any(not self._decided.get(key) for key in keys):
+            return None
+        rows = [self._decided[key].popleft() for key in keys]
+        parts = [np.array([r[i] for r in rows]) for i in range(9)]
+        gap = parts[6]
+        return Decision(parts[0], *(p[:, 0] for p in parts[1:6]), gap, parts[7], parts[8])
+
     def forces(self, w: World) -> Forces:
-        """Every row's decision (a record's rows, or episodes), RECORD_CHUNK rows at a time."""
-        if w.x.ndim == 1 or len(w.x) <= RECORD_CHUNK:
+        """Every row's decision (a record's rows, or episodes), RECORD_CHUNK rows at a time;
+        a record of a (v, ω) run gets the decisions its steps made."""
+        d = self._recall(w)
+        if d is not None:
+            pass
+        elif w.x.ndim == 1 or len(w.x) <= RECORD_CHUNK:
             d = self.decide(w)
         else:
             parts = [self.decide(_rows(w, i, i + RECORD_CHUNK))
                      for i in range(0, len(w.x), RECORD_CHUNK)]
-            d = Decision(*(np.concatenate([getattr(p, f) for p in parts])
+            d = Decision(*(None if getattr(parts[0], f) is None else
+                           np.concatenate([getattr(p, f) for p in parts])
                            for f in Decision.__slots__))
         lu = self.cfg.length_unit  # force-law units -> metres
         return Forces(d.velocity, d.rho, {
             "velocity": d.velocity * lu, "heading_term": d.heading,
             "clearance_term": d.clearance, "velocity_term": d.speed,
             "objective": d.objective, "admissible": d.admissible,
-            "predicted_gap": d.gap * lu})
+            "predicted_gap": d.gap * lu})  # type: ignore[operator]
+
+
+def _state_keys(w: World, n: int) -> list[bytes]:
+    """The bytes of each row's state (robot, velocity, goal, obstacles, their velocities):
+    the same for a step in the run and for its row of the record."""
+    flat = np.concatenate([np.reshape(a, (n, -1)) for a in (
+        w.x, w.v, np.broadcast_to(w.goal, (n, 2)) if n > 1 else w.goal, w.obs_pos,
+        w.obs_vel)], axis=1)
+    return list(map(bytes, flat))
 
 
 def _rows(w: World, start: int, stop: int) -> World:
