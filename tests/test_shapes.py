@@ -258,3 +258,29 @@ def test_min_swept_gap_equals_the_full_minimum(seed, kind) -> None:
         assert got == min(below, float(full.min()))
     else:  # the map's sampled sweep spaces its samples by the batch's longest step
         assert got == pytest.approx(min(below, float(full.min())), abs=0.02 * 0.2)
+
+
+@pytest.mark.parametrize(("v", "closed", "perimeter"), [
+    (SEGMENT, False, 2 * math.hypot(4, 1) + 2 * math.pi * 1.5),
+    (np.array([[0, 0], [2, 0], [2, 2], [0, 2]], dtype=float), True, 8 + 2 * math.pi * 1.5),
+    (L_SHAPE, True, None), (POLYLINE, False, None),
+])
+def test_influence_outline_lies_on_rho0_and_closes(v, closed, perimeter) -> None:
+    """The log's influence boundary: every point at distance ρ0 from the outline (outside
+    it), every segment's middle within the chord's sagitta of it, each point an end of two
+    segments (the outline is closed: no gaps where offset pieces meet), and for convex
+    bodies the exact perimeter of the offset curve up to the chords."""
+    r = 1.5
+    seg = gp.influence_outline(v, closed, r)
+    a, b = gp.edges_of([v], [closed])
+    rho, _ = gp.signed_distance(seg.reshape(-1, 1, 2), a, b, np.array([closed]))
+    assert np.abs(rho - r).max() < 1e-7
+    mid, _ = gp.signed_distance(seg.mean(axis=1)[:, None, :], a, b, np.array([closed]))
+    sagitta = r * (1 - math.cos(math.pi / 24))
+    assert mid.min() >= r - sagitta - 1e-9 and mid.max() <= r + 1e-9
+    ends = np.round(seg.reshape(-1, 2), 6)
+    _, counts = np.unique(ends, axis=0, return_counts=True)
+    assert (counts % 2 == 0).all()
+    if perimeter is not None:
+        length = np.hypot(*(seg[:, 1] - seg[:, 0]).T).sum()
+        assert perimeter * (1 - 3e-3) < length <= perimeter + 1e-9

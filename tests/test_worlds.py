@@ -119,6 +119,34 @@ def test_map_scenario_runs_logs_and_plots(cli, tmp_path: Path) -> None:
     assert (tmp_path / "r.png").stat().st_size > 10_000
 
 
+def test_log_shows_each_wall_and_polygon_influence_boundary(tmp_path: Path) -> None:
+    """/scene draws the boundary of a wall's or polygon's influence region (ρ = ρ0) as a
+    LINE_LIST in the body's frame, beside its outline, valid against the schema."""
+    from fuzzapf_cli.geometry import polygon as gp
+
+    run = simulate(parse_scenario((bundled_dir() / "room_furniture.yaml").read_text(),
+                                  "r.yaml"), "fuzzy")
+    out = fzlog.write_log(run, tmp_path / "r.mcap")
+    with out.open("rb") as f:
+        schema, _, message = next(make_reader(f).iter_messages(topics=["/scene"]))
+    scene = json.loads(message.data)
+    jsonschema.validate(scene, json.loads(schema.data))
+    ents = {e["id"]: e for e in scene["entities"]}
+    drawn = 0
+    for j, ob in enumerate(run.scenario.obstacles):
+        if ob.kind in ("disc", "map"):
+            continue
+        lines = [ln for ln in ents[f"obstacle/{j}"]["lines"] if ln["type"] == 2]
+        assert len(lines) == 1, ob.name
+        pts = np.array([[p["x"], p["y"]] for p in lines[0]["points"]])
+        body = ob.shape()
+        rho, _ = body.clearance(pts[:, None, :])  # the points are in the body's frame
+        assert np.abs(rho - ob.influence).max() < 1e-6, ob.name
+        drawn += 1
+    assert drawn >= 2
+    assert gp.influence_outline(np.array([[0.0, 0.0], [1.0, 0.0]]), False, 0.0).size == 0
+
+
 def test_map_errors_are_located(tmp_path: Path) -> None:
     from fuzzapf_cli.scenario import load_scenario
 

@@ -291,6 +291,95 @@ def first_contact(rel: FloatArray, disp: FloatArray, a: FloatArray, b: FloatArra
     return np.where(rho0 <= 0.0, 0.0, np.minimum(s, 1.0))
 
 
+def influence_outline(v: FloatArray, closed: bool, influence: float,
+                      arc_step: float = np.pi / 24, line_parts: int = 8) -> FloatArray:
+    """The boundary of an outline's influence region {ρ ≤ ρ0} outside it, as line segments
+    (M, 2, 2) in the outline's frame (a Foxglove LINE_LIST).
+
+    That boundary is made of pieces of the edges' offsets at distance ρ0 (each edge's two
+    parallel lines, a circle round each vertex): each is sampled (arcs every `arc_step` and
+    at the edges' normals, where an arc meets a line; lines in `line_parts`), a part between
+    two samples kept where the distance to the whole outline is ρ0 at both (no other edge
+    nearer, not inside), and where a part leaves the boundary its end is found by
+    bisection. The points lie on the exact offset curve (arcs drawn as chords); a stretch
+    of boundary shorter than a part between two samples that are off it is not drawn."""
+    v = np.asarray(v, dtype=np.float64)
+    r = float(influence)
+    if not (r > 0.0 and np.isfinite(r)):
+        return np.zeros((0, 2, 2))
+    a, b = edges_of([v], [closed])
+    e = b[0] - a[0]
+    length = np.hypot(e[:, 0], e[:, 1])
+    real = length > 0.0
+    nrm = np.stack([-e[real, 1], e[real, 0]], axis=-1) / length[real, None] * r
+    p0 = np.concatenate([a[0][real] + nrm, a[0][real] - nrm])
+    p1 = np.concatenate([b[0][real] + nrm, b[0][real] - nrm])
+    centres = np.unique(v, axis=0)
+    tol = 1e-9 * (1.0 + r + float(np.abs(v).max()))
+    closed_a = np.array([closed])
+
+    def on(points: FloatArray) -> BoolArray:
+        """Where points (..., 2) lie on the boundary: ρ = ρ0 (to rounding)."""
+        rho, _ = signed_distance(points.reshape(-1, 1, 2), a, b, closed_a)
+        return (np.abs(rho[:, 0] - r) <= tol).reshape(points.shape[:-1])
+
+    def line(t: FloatArray, i: NDArray[np.intp]) -> FloatArray:
+        return p0[i] + t[..., None] * (p1[i] - p0[i])
+
+    def arc(t: FloatArray, i: NDArray[np.intp]) -> FloatArray:
+        return centres[i] + r * np.stack([np.cos(t), np.sin(t)], axis=-1)
+
+    # the arcs' samples: uniform, and the normals of the edges that end at the vertex
+    uniform = np.linspace(0.0, 2 * np.pi, max(int(np.ceil(2 * np.pi / arc_step)), 8) + 1)
+    normal = np.arctan2(nrm[:, 1], nrm[:, 0]) % (2 * np.pi)
+    normal = np.concatenate([normal, (normal + np.pi) % (2 * np.pi)])
+    ends_at = np.concatenate([a[0][real], b[0][real]])
+    arc_t = []
+    for c in centres:
+        mine = np.all(ends_at == c, axis=1)
+        arc_t.append(np.unique(np.concatenate([
+            uniform, normal[np.tile(mine[: len(nrm)] | mine[len(nrm):], 2)]])))
+    width = max(len(t) for t in arc_t)
+    tangent = np.array([np.pad(np.isin(t % (2 * np.pi), normal), (0, width - len(t)))
+                        for t in arc_t])
+    arc_t = np.array([np.pad(t, (0, width - len(t)), constant_values=2 * np.pi)
+                      for t in arc_t])
+    line_t = np.linspace(0.0, 1.0, line_parts + 1)
+    segments = [np.zeros((0, 2, 2))]
+    for at, count, grid, touch in (
+            (line, len(p0), line_t, np.zeros((1, len(line_t)), dtype=bool)),
+            (arc, len(centres), arc_t, tangent)):
+        if not count:
+            continue
+        rows = np.arange(count)[:, None]
+        t = np.broadcast_to(grid, (count, grid.shape[-1]))
+        touch = np.broadcast_to(touch, t.shape)
+        pts = at(t, rows)
+        ok = on(pts)
+        lo, hi = t[:, :-1], t[:, 1:]
+        whole = ok[:, :-1] & ok[:, 1:]
+        if at is line:  # one segment per run of whole parts (they are collinear)
+            run = np.diff(np.pad(whole, ((0, 0), (1, 1))).astype(np.int8), axis=1)
+            (i0, j0), (_, j1) = np.nonzero(run == 1), np.nonzero(run == -1)
+            segments.append(np.stack([pts[i0, j0], pts[i0, j1]], axis=1))
+        else:
+            segments.append(np.stack([pts[:, :-1][whole], pts[:, 1:][whole]], axis=1))
+        # One end on the boundary: bisect toward the other for where the part leaves it
+        # (a crossing with another edge's offset). From a tangent point an arc leaves into
+        # its own edge's band: nothing to draw (and bisection would stop short there).
+        for kept, other, ends in ((lo, hi, ok[:, :-1] & ~ok[:, 1:] & ~touch[:, :-1]),
+                                  (hi, lo, ~ok[:, :-1] & ok[:, 1:] & ~touch[:, 1:])):
+            i, j = np.nonzero(ends)
+            good, bad = kept[i, j], other[i, j]
+            for _ in range(40):
+                mid = 0.5 * (good + bad)
+                m_ok = on(at(mid, i))
+                good, bad = np.where(m_ok, mid, good), np.where(m_ok, bad, mid)
+            segments.append(np.stack([at(kept[i, j], i), at(good, i)], axis=1))
+    out = np.concatenate(segments)
+    return out[np.any(out[:, 0] != out[:, 1], axis=-1)]  # no zero-length pieces (padding)
+
+
 def triangulate(v: FloatArray) -> list[tuple[int, int, int]]:
     """Ear-clipping triangulation of a simple polygon (n, 2), either orientation: n − 2
     triangles as vertex indices (for the log's filled body)."""
@@ -445,8 +534,8 @@ class Polygon(Shape):
 
     def scene_primitives(self, i, at, influence, body_rgba, influence_rgba):  # type: ignore[no-untyped-def]
         """The outline as a line (loop for closed outlines) and, closed, the body filled by
-        an ear-clipping triangulation; points in the body's frame, the pose at `at`. The
-        influence region is left to the plot (an offset of a concave outline has arcs)."""
+        an ear-clipping triangulation, and the boundary of its influence region (ρ = ρ0,
+        `influence_outline`) as a LINE_LIST; points in the body's frame, the pose at `at`."""
         v = self.outlines[i]
         closed = bool(self.closed[i])
         colour = dict(zip("rgba", body_rgba, strict=True))
@@ -464,6 +553,14 @@ class Polygon(Shape):
             tri = [k for t in triangulate(v) for k in t]
             out["triangles"] = [{"pose": pose, "points": pts(v[tri], 0.01), "color": colour,
                                  "colors": [], "indices": []}]
+        ring = influence_outline(v, closed, influence).reshape(-1, 2)
+        if len(ring):  # the influence boundary (a disc shows a translucent cylinder)
+            # a thin line needs more opacity than a filled region to be seen
+            rgba = (*influence_rgba[:3], max(float(influence_rgba[3]), 0.5))
+            out["lines"].append({
+                "type": 2, "pose": pose, "thickness": 0.03, "scale_invariant": False,
+                "points": pts(ring, 0.01), "color": dict(zip("rgba", rgba, strict=True)),
+                "colors": [], "indices": []})
         return out
 
     def draw(self, ax, i, centre, influence, colour, *, alpha=1.0, zorder=2.0):  # type: ignore[no-untyped-def]
