@@ -602,6 +602,38 @@ def test_float_texts_of_random_bits() -> None:
         assert float_texts(v) == [repr(x).encode() for x in v.tolist()]
 
 
+_JSONISH = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=120),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner,
+                                                                max_size=4),
+    max_leaves=30)
+
+
+@given(_JSONISH)
+@settings(max_examples=300, deadline=None)
+def test_yaml_text_is_pyyamls(data: Any) -> None:
+    """The scenario YAML of a log: the fast dumper writes PyYAML's exact text."""
+    import yaml
+
+    from fuzzapf_cli.log.serializer import yaml_text
+
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    assert yaml_text(data) == yaml.dump(data, Dumper=dumper, sort_keys=False,
+                                        allow_unicode=True, width=100)
+
+
+def test_yaml_text_of_every_bundled_scenario_is_pyyamls() -> None:
+    import yaml
+
+    from fuzzapf_cli.log.serializer import yaml_text
+
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    for name in bundled_scenarios():
+        data = load_scenario(resolve_scenario(name)).model_dump(mode="json")
+        assert yaml_text(data) == yaml.dump(data, Dumper=dumper, sort_keys=False,
+                                            allow_unicode=True, width=100), name
+
+
 def test_numbers_share_texts_of_constant_and_equal_columns() -> None:
     """A column constant over the block is converted once and columns equal bit for bit
     share texts; -0.0 and 0.0 stay apart (their texts differ)."""

@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
-import yaml
 from mcap.writer import CompressionType, IndexType, Writer
 
 from .. import __version__
@@ -26,7 +25,7 @@ from .scene import (
     scene_template,
     yaw_quat,
 )
-from .serializer import Numbers, Template, dumps
+from .serializer import Numbers, Template, dumps, yaml_text
 from .topics import (
     BLOCK,
     CHANNELS,
@@ -126,10 +125,7 @@ def _check_finite(run: Run, rec: Record) -> None:
 
 def scenario_yaml(run: Run) -> str:
     """The resolved scenario (defaults filled in) as YAML; `parse_scenario` reads it back."""
-    data = run.scenario.model_dump(mode="json")
-    # libyaml's emitter when present: the pure-Python one costs as much as the messages.
-    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-    return yaml.dump(data, Dumper=dumper, sort_keys=False, allow_unicode=True, width=100)
+    return yaml_text(run.scenario.model_dump(mode="json"))
 
 
 def _write(run: Run, out: Any, chunks: Iterable[Record], n: int,
