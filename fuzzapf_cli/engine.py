@@ -775,12 +775,11 @@ class _Stream:
     metrics and the sink, and are dropped from memory."""
 
     def __init__(self, scn: Scenario, planner: Planner, sink: RecordSink | None,
-                 chunk: int, folder: str | None = None) -> None:
+                 chunk: int) -> None:
         self.scn, self.planner, self.sink, self.chunk = scn, planner, sink, max(1, chunk)
         self.motion: Motion | None = None
         self.metrics = MetricsAccumulator(
-            geometry.stack([o.shape() for o in scn.obstacles]), scn.robot.radius,
-            folder=folder)
+            geometry.stack([o.shape() for o in scn.obstacles]), scn.robot.radius)
         self.first_bad: tuple[int, float] | None = None  # first non-finite F_total handed on
         self.buf: _Buffers | None = None
         self.sunk = self.counted = 0  # steps the sink and the metrics have had
@@ -859,8 +858,6 @@ def simulate(
     except KeyboardInterrupt as exc:
         exc.partial_run = stream.interrupted()  # type: ignore[attr-defined]
         raise
-    finally:
-        stream.metrics.close()
 
 
 class _EscapeState:
@@ -1375,6 +1372,13 @@ def world_at(scn: Scenario, rec: Record, index: int, *, robot: FloatArray | None
                  motion=motion_of(scn))
 
 
+def _running_sum(start: float, values: FloatArray) -> float:
+    """start + values[0] + values[1] + ..., added in this order."""
+    if not values.size:
+        return start
+    return float(np.add.accumulate(np.concatenate([[start], values]))[-1])
+
+
 def att_dominance(u_att: FloatArray, u_rep_sum: FloatArray) -> float:
     """Fraction of rows at which U_att > ΣU_rep: the paper's condition (section 3.1) that
     "the gravitational potential field is always greater than the repulsive" one holds at
@@ -1387,97 +1391,84 @@ def compute_metrics(rec: Record, outcome: str, reason: str, dt: float, shape: ge
     """Whole-run metrics from a record (docs/model.md, "Metrics"); `shape` the obstacles'
     bodies and `robot_radius` the robot's, scenario units; `reached_at` the time the goal
     tolerance was entered between two rows (default: the last row's time)."""
-    acc = MetricsAccumulator(shape, robot_radius, spill=False)
+    acc = MetricsAccumulator(shape, robot_radius)
     acc.add(rec)
     return acc.result(outcome, reason, dt, reached_at)
 
 
 class MetricsAccumulator:
     """The metrics of a run fed to it in chunks of its record (`add`, in order), without
-    holding the record: running minima and counts, and the per-step terms of the sums kept
-    in `spill.Column`s (on disk past a size when `spill`) so that each sum is numpy's
-    pairwise sum of the whole run, bit for bit what `compute_metrics` of the whole record
-    gives."""
+    holding the record: running minima, counts and sums, the previous chunk's last row
+    carried into the next. The sums run in step order (a sequential sum, as
+    `np.add.accumulate`), so they do not depend on how the record is cut, and equal the
+    per-step tally of `lockstep_metrics`."""
 
-    def __init__(self, shape: geometry.Shape, robot_radius: float, *, spill: bool = True,
-                 folder: str | None = None) -> None:
-        from .spill import SPILL_AT, Column
-
+    def __init__(self, shape: geometry.Shape, robot_radius: float) -> None:
         self.shape, self.robot_radius = shape, robot_radius
-        limit = SPILL_AT if spill else None
-
-        def column() -> Column:
-            col = Column(folder)
-            if limit is None:
-                col.spill_at = None
-            return col
-
-        self.seg, self.fmag, self.dh = column(), column(), column()
         self.n = 0
-        self.k: int | None = None
-        self.clear_min = math.inf
-        self.gap_min = math.inf
+        self.k = 0
+        self.clear_min = math.inf  # the smallest clearance, at the samples and between
+        self.path = 0.0
+        self.force = 0.0  # Σ|F_total|
+        self.turn = 0.0  # Σ|Δψ|
         self.oscillations = 0
         self.above = 0  # rows with U_att > ΣU_rep
         self.potentials = True
-        self._last: tuple[FloatArray, FloatArray] | None = None  # previous chunk's last row
+        # the previous chunk's last row: robot, obstacles, clearances
+        self._last: tuple[FloatArray, FloatArray, FloatArray] | None = None
         self._hdg: float | None = None  # heading of the last moving segment so far
 
     def add(self, rec: Record) -> None:
-        robot, obs = rec.robot, rec.obstacles
+        robot, obs, rho = rec.robot, rec.obstacles, rec.clearance
         if self._last is not None:  # the step from the previous chunk's last row
             robot = np.concatenate([self._last[0][None], robot])
             obs = np.concatenate([self._last[1][None], obs])
+            rho = np.concatenate([self._last[2][None], rho])
         seg = np.diff(robot, axis=0)
         seg_len = np.hypot(seg[:, 0], seg[:, 1])
-        self.seg.add(seg_len)
-        self.k = rec.clearance.shape[1] if rec.clearance.ndim == 2 else 0
-        if rec.clearance.size:
+        self.path = _running_sum(self.path, seg_len)
+        self.k = rho.shape[1] if rho.ndim == 2 else 0
+        if rho.size:
             self.clear_min = min(self.clear_min, float(rec.clearance.min()))
             if len(robot) > 1:  # also between samples: closest approach along each step
                 rel = robot[:-1, None, :] - obs[:-1]
                 disp = seg[:, None, :] - np.diff(obs, axis=0)
-                gap, _ = self.shape.swept_gap(rel, disp, self.robot_radius)
-                self.gap_min = min(self.gap_min, float(gap.min()))
+                self.clear_min = geometry.min_swept_gap(
+                    self.shape, rel, disp, self.robot_radius, rho[:-1], rho[1:],
+                    self.clear_min)
         moving = seg_len > 0
         hdg = np.arctan2(seg[moving, 1], seg[moving, 0])
         if self._hdg is not None:
             hdg = np.concatenate([[self._hdg], hdg])
         dh = np.abs((np.diff(hdg) + math.pi) % (2 * math.pi) - math.pi)
-        self.dh.add(dh)
+        self.turn = _running_sum(self.turn, dh)
         self.oscillations += int((dh > OSCILLATION_ANGLE).sum())
         if hdg.size:
             self._hdg = float(hdg[-1])
-        self.fmag.add(np.hypot(rec.f_total[:, 0], rec.f_total[:, 1]))
+        self.force = _running_sum(self.force, np.hypot(rec.f_total[:, 0], rec.f_total[:, 1]))
         if rec.u_att is None or rec.u_rep is None:
             self.potentials = False
         else:
             self.above += int(np.count_nonzero(rec.u_att > rec.u_rep))
         self.n += len(rec)
-        self._last = (robot[-1].copy(), obs[-1].copy())
+        self._last = (robot[-1].copy(), obs[-1].copy(), rho[-1].copy())
 
     def result(self, outcome: str, reason: str, dt: float,
                reached_at: float | None = None) -> Metrics:
         steps = self.n - 1
-        min_clear = None
-        if self.k:
-            min_clear = self.clear_min if not steps else min(self.clear_min, self.gap_min)
         return Metrics(
             outcome=outcome,
             steps=steps,
             sim_time=steps * dt,
-            path_length=self.seg.sum(),
-            min_clearance=min_clear,
+            path_length=self.path,
+            min_clearance=self.clear_min if self.k else None,
             collisions=int(outcome == "collision"),
             oscillations=self.oscillations,
             time_to_goal=(reached_at if reached_at is not None else steps * dt)
             if outcome == "reached" else None,
-            mean_force=float(np.float64(self.fmag.sum()) / self.n),
-            heading_smoothness=self.dh.sum(),
+            mean_force=self.force / self.n,
+            heading_smoothness=self.turn,
             reason=reason,
-            att_dominance=float(np.float64(self.above) / self.n) if self.potentials else None,
+            att_dominance=self.above / self.n if self.potentials else None,
         )
 
-    def close(self) -> None:
-        for col in (self.seg, self.fmag, self.dh):
-            col.close()

@@ -1,15 +1,14 @@
 """Per-step values of a long run kept on disk, not in memory, and reduced exactly.
 
 A streamed run (`engine.simulate(..., sink=)`) holds only a chunk of steps in memory. What
-must see every step at the end — numpy's pairwise sums behind the metrics, the median
-|F_total| behind the log's arrow scale, the report's sparkline buckets — reads the values
-back from a `Column`: float64 values appended to an anonymous temporary file (`O_TMPFILE`
-where the OS has it, else unlinked at once), so nothing is ever left on disk, not even
-after a kill. Short runs never touch the disk: a column stays in memory up to `SPILL_AT`
-values.
+must see every step at the end — the median |F_total| behind the log's arrow scale, the
+report's sparkline buckets — reads the values back from a `Column`: float64 values
+appended to an anonymous temporary file (`O_TMPFILE` where the OS has it, else unlinked at
+once), so nothing is ever left on disk, not even after a kill. Short runs never touch the
+disk: a column stays in memory up to `SPILL_AT` values.
 
-The reductions give exactly what numpy gives on the whole array in memory (tests compare
-bit for bit), so a streamed run's metrics equal an in-memory run's.
+`median_above` gives exactly what np.median gives on the whole array in memory (tests
+compare bit for bit), so a streamed run's log equals an in-memory run's.
 """
 
 from __future__ import annotations
@@ -96,32 +95,6 @@ class Column:
             self._file = None
         self._mem = []
         self.n = 0
-
-    def sum(self) -> float:
-        """numpy's sum of all values, bit for bit (`pairwise_sum`)."""
-        if self.in_memory:
-            return float(np.sum(self.whole()))
-        return pairwise_sum(self.read, 0, self.n)
-
-    def min(self) -> float:
-        """The smallest value (NaN if any is NaN, as np.min); +inf when empty."""
-        lo = np.inf
-        for start in range(0, self.n, READ):
-            part = self.read(start, start + READ)
-            lo = np.minimum(lo, part.min())
-        return float(lo)
-
-
-def pairwise_sum(read: object, lo: int, n: int) -> float:
-    """Sum of n values from `lo` as numpy's pairwise summation adds them (`np.sum` of the
-    whole contiguous float64 array): split at the half rounded down to a multiple of 8 until
-    a range fits in memory, where numpy itself sums it (its sum of a range is its pairwise
-    sum of that range, so the tree and every addition are the same)."""
-    if n <= READ:
-        return float(np.sum(read(lo, lo + n)))  # type: ignore[operator]
-    n2 = n // 2
-    n2 -= n2 % 8
-    return pairwise_sum(read, lo, n2) + pairwise_sum(read, lo + n2, n - n2)
 
 
 def kth_smallest(col: Column, k: int, keep: float = 0.0) -> float:

@@ -25,16 +25,6 @@ def _column(values: np.ndarray, parts: int = 3) -> spill.Column:
 
 
 @settings(max_examples=40, deadline=None)
-@given(n=st.integers(0, 3000), seed=st.integers(0, 2**32 - 1))
-def test_spilled_sum_is_numpys_sum_bit_for_bit(n, seed, monkeypatch_read):
-    rng = np.random.default_rng(seed)
-    a = rng.standard_normal(n) * 10.0 ** rng.integers(-8, 8, n)
-    col = _column(a)
-    assert col.sum() == float(np.sum(a))  # the same float, not approximately
-    col.close()
-
-
-@settings(max_examples=40, deadline=None)
 @given(n=st.integers(1, 3000), seed=st.integers(0, 2**32 - 1), ties=st.booleans())
 def test_spilled_median_is_numpys_median(n, seed, ties, monkeypatch_read):
     rng = np.random.default_rng(seed)
@@ -50,8 +40,8 @@ def test_spilled_median_is_numpys_median(n, seed, ties, monkeypatch_read):
 
 @pytest.fixture(scope="module")
 def monkeypatch_read():
-    """Read back in ranges of 128 values (numpy's own pairwise block) so small columns
-    take every path of the on-disk reductions."""
+    """Read back in ranges of 128 values so small columns take every path of the on-disk
+    selection."""
     old = spill.READ
     spill.READ = 128
     yield
@@ -118,9 +108,6 @@ def _peak(steps: int) -> int:
 
 def test_streamed_memory_does_not_grow_with_the_run(monkeypatch):
     """10x the steps, the same peak (in memory the record alone would grow from about
-    0.4 MB to 4 MB). The metrics' per-step terms go to disk past 1024 values here and are
-    read back 256 at a time."""
-    monkeypatch.setattr(spill, "SPILL_AT", 1024)
-    monkeypatch.setattr(spill, "READ", 256)
+    0.4 MB to 4 MB)."""
     short, long = _peak(2_000), _peak(20_000)
     assert long < 1.1 * short, (short, long)
