@@ -115,3 +115,80 @@ def test_quiet_silences_notes_but_not_errors(tmp_path: Path) -> None:
     assert quiet.returncode == 0 and quiet.stderr == "" and '"outcome"' in quiet.stdout
     bad = fuzzapf("--quiet", "inspect", str(tmp_path / "missing.mcap"))
     assert bad.returncode == 2 and "no such file" in bad.stderr
+
+
+def _commands() -> list[tuple[str, object]]:
+    import typer.main
+
+    from fuzzapf_cli.cli import app
+
+    def walk(cmd: object, name: str) -> list[tuple[str, object]]:
+        found = [(name, cmd)]
+        for sub_name, sub in getattr(cmd, "commands", {}).items():
+            found += walk(sub, f"{name} {sub_name}".strip())
+        return found
+
+    return walk(typer.main.get_command(app), "")
+
+
+def test_no_help_screen_shows_a_bool_type(cli: Callable) -> None:
+    """Every command, including the ones added after SCREENS was written."""
+    names = [name for name, _ in _commands()]
+    assert set(SCREENS) <= set(names)
+    for name in names:
+        result = cli(*name.split(), "--help")
+        assert result.exit_code == 0, name
+        assert "<bool>" not in result.stdout, name
+
+
+def test_option_help_has_no_hard_line_breaks() -> None:
+    for name, cmd in _commands():
+        for param in getattr(cmd, "params", []):
+            text = getattr(param, "help", None) or ""
+            assert "\n" not in text, f"fuzzapf {name} {param.name}: {text!r}"
+
+
+def test_the_gif_shows_a_progress_bar_on_a_terminal(cli: Callable, tmp_path: Path,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    import io
+
+    from rich.console import Console
+
+    from fuzzapf_cli.cli import log_cmds
+
+    log = tmp_path / "r.mcap"
+    assert cli("run", "fig4_goal_near_obstacle", "-o", log).exit_code == 0
+    screen = io.StringIO()
+    monkeypatch.setattr(log_cmds, "err", Console(file=screen, force_terminal=True, width=100))
+    assert cli("plot", log, "-o", tmp_path / "a.gif", "--stride", "4").exit_code == 0
+    assert "a.gif frames" in screen.getvalue()
+
+
+def test_the_readme_points_to_the_layout_and_the_scenario_keys() -> None:
+    readme = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    assert "docs/foxglove-layout.json" in readme
+    for key in ("units.meters_per_unit", "sim.dt", "sim.max_steps", "sim.seed",
+                "robot.speed", "robot.max_accel", "velocity_schedule"):
+        assert f"`{key}" in readme or f".{key}`" in readme, key
+
+
+def test_every_output_option_creates_missing_folders_and_says_so(cli: Callable,
+                                                                 tmp_path: Path) -> None:
+    outputs = {(name, p.name) for name, cmd in _commands() for p in getattr(cmd, "params", [])
+               if {"-o", "--out"} & set(getattr(p, "opts", ())) or (name, p.name) == ("init",
+                                                                                    "file")}
+    assert len(outputs) >= 8, outputs
+    for name, param in outputs:
+        (help_text,) = [p.help for n, c in _commands() if n == name
+                        for p in c.params if p.name == param]
+        assert "missing folders are created" in (help_text or "").lower(), (name, param)
+    csv_in = tmp_path / "in.csv"
+    csv_in.write_text("d,theta\n0.3,0.2\n")
+    new = tmp_path / "not" / "yet"
+    for args in (("fuzzy", "eval", "eta", "--csv", csv_in, "-o", new / "eta.csv"),
+                 ("schema", "-o", new / "s.json"), ("sweep", "schema", "-o", new / "w.json"),
+                 ("init", new / "i.yaml")):
+        result = cli(*args)
+        assert result.exit_code == 0, (args, result.stdout, result.stderr)
+        assert Path(args[-1]).is_file(), args
+    assert (new / "eta.csv").read_text().splitlines()[0] == "d,theta,eta"

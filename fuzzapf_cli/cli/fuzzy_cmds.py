@@ -138,7 +138,7 @@ def fuzzy_eval(
     ] = None,
     csv_out: Annotated[str | None, typer.Option(
         "--out", "-o", metavar="OUT.csv", help="With --csv: the inputs and one column per "
-        "output.")] = None,
+        "output (missing folders are created).")] = None,
     scenario: ScenarioOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
@@ -229,7 +229,11 @@ def _eval_csv(c: Controller, path: str, target: Path) -> int:
                 raise UserError(f"{path}:{line}: column {names[j]!r}: {r[col]} is not finite")
             data[k, j] = v
     result = c.evaluate_named({n: data[:, j] for j, n in enumerate(names)})
-    with open(target, "w", newline="", encoding="utf-8") as fh:
+    from ..io_safety import atomic_output
+
+    # atomic like every output: a full disk or an interrupt keeps the previous file, and
+    # the error names it; missing folders are created
+    with atomic_output(target, "w") as fh:
         w = csv.writer(fh)
         w.writerow([*names, *result])
         for k in range(len(body)):
@@ -244,7 +248,9 @@ def fuzzy_surface(
     file: Annotated[str | None, typer.Argument(
         metavar="[FILE]", help="A .fis or .fll file. Default: the paper's two controllers.")
     ] = None,
-    out_file: Annotated[str, typer.Option("--out", "-o", metavar="OUT.png|svg|pdf")] = "fig3.png",
+    out_file: Annotated[str, typer.Option(
+        "--out", "-o", metavar="OUT.png|svg|pdf",
+        help="The figure to write (missing folders are created).")] = "fig3.png",
     inputs: Annotated[list[str] | None, typer.Option(
         "--input", "-i", metavar="NAME=VALUE",
         help="Hold an input beyond the first two at this value (default: its midpoint).")

@@ -126,7 +126,8 @@ def scenarios(as_json: JsonOpt = False) -> None:
 @command
 def init(
     file: Annotated[str, typer.Argument(
-        metavar="[FILE]", help="Where to write the scenario; '-' for standard output.")
+        metavar="[FILE]", help="Where to write the scenario (missing folders are created); '-' for "
+        "standard output.")
     ] = "scenario.yaml",
     force: Annotated[bool, typer.Option("--force", help="Overwrite FILE if it exists.")
                      ] = False,

@@ -102,7 +102,8 @@ def sweep_run(
     file: SweepArg,
     output: Annotated[str | None, typer.Option(
         "-o", "--out", metavar="RESULTS", help="results.csv or results.parquet (Parquet needs "
-        "the `parquet` extra). Default: runs/<sweep name>.csv.")] = None,
+        "the `parquet` extra). Default: runs/<sweep name>.csv. Missing folders are created.")
+    ] = None,
     workers: Annotated[int | None, typer.Option(
         "--workers", "-w", min=1, help="Worker processes. Default: the number of cores.")] = None,
     scheduler: Annotated[str | None, typer.Option(
@@ -189,7 +190,8 @@ def sweep_export(
     file: SweepArg,
     episode: Annotated[int, typer.Option("--episode", "-e", min=0, help="Episode index.")],
     output: Annotated[str, typer.Option("-o", "--out", metavar="EP.yaml",
-                                        help="The scenario file to write.")],
+                                        help="The scenario file to write (missing folders "
+                                        "are created).")],
     planner: Annotated[str | None, typer.Option(
         "--planner", "-p", help="planner.kind of the scenario. Default: the sweep's first.")
     ] = None,
@@ -272,7 +274,8 @@ def sweep_report(
     Example: [bold]fuzzapf sweep schema -o sweep.schema.json[/bold]
     """))
 def sweep_schema(
-    output: Annotated[str | None, typer.Option("-o", "--out", help="Write to this file.")]
+    output: Annotated[str | None, typer.Option("-o", "--out", help="Write to this file instead "
+                                               "of stdout (missing folders are created).")]
     = None,
 ) -> None:
     import json
