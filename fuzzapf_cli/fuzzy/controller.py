@@ -19,6 +19,7 @@ Batches run in chunks, so memory stays a few MB whatever the batch size.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
@@ -407,15 +408,18 @@ class Controller:
             return reduceat(fire if sel is None else fire[sel], starts, axis=0)
 
         rule_of = np.arange(cols[0].size) if sel is None else np.arange(cols[0].size)[sel]
-        factored = None
+        factored = few = None
         if len(mfs) == 2 and norm in (np.minimum, np.maximum):
             ends = [*starts[1:].tolist(), rule_of.size]
-            factored = _factor_rules([[(int(cols[0][r]), int(cols[1][r]))
-                                       for r in rule_of[a:b]]
-                                      for a, b in zip(starts.tolist(), ends, strict=True)],
-                                     norm)
+            segments = [[(int(cols[0][r]), int(cols[1][r])) for r in rule_of[a:b]]
+                        for a, b in zip(starts.tolist(), ends, strict=True)]
+            factored = _factor_rules(segments, norm)
+            if norm is np.minimum and cake is not None:
+                few = _few_points(segments, cake, fallback)
 
         def run(flat: list[FloatArray]) -> FloatArray:
+            if few is not None and flat[0].shape[0] <= cake.SCALAR_MAX:  # type: ignore[union-attr]
+                return few(mfs[0](flat[0]), mfs[1](flat[1]))
             if factored is not None and flat[0].shape[0] >= _ROWS_MIN:
                 s = factored(_rows(mfs[0](flat[0])), _rows(mfs[1](flat[1])))
             else:
@@ -629,3 +633,21 @@ def _factor_rules(segments: list[list[tuple[int, int]]],
             out.append(acc)
         return out
     return strengths
+
+
+def _few_points(segments: list[list[tuple[int, int]]], cake: LayerCake, fallback: float,
+                ) -> Callable[[FloatArray, FloatArray], FloatArray]:
+    """The paper's path for a few points in Python floats: set strengths max over the rules
+    of min(a_i, b_j) (min and max select, so the same values as the rows), the layer cake's
+    `point` (the same bits as its vectorised path) and one IEEE division each."""
+    def evaluate(a: FloatArray, b: FloatArray) -> FloatArray:
+        out = []
+        for ai, bi in zip(a.tolist(), b.tolist(), strict=True):
+            if any(v != v for v in ai) or any(v != v for v in bi):
+                out.append(math.nan)  # NaN in: NaN out, as the vectorised path
+                continue
+            area, moment = cake.point([max([min(ai[i], bi[j]) for i, j in seg])
+                                       for seg in segments])
+            out.append(fallback if area == 0.0 else moment / area)
+        return np.array(out, dtype=np.float64)
+    return evaluate

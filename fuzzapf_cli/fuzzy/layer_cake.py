@@ -108,7 +108,7 @@ class LayerCake:
     #: Up to this many points are evaluated one by one in Python floats (a few numpy calls
     #: cost more than the arithmetic); the same IEEE operations in the same order, so the
     #: same bits as the vectorised path.
-    SCALAR_MAX = 4
+    SCALAR_MAX = 6
 
     #: Table budget (envelopes × samples); beyond it the dense aggregation is used.
     MAX_ENTRIES = 1 << 19
@@ -159,7 +159,7 @@ class LayerCake:
         k = vals[0].shape[0]
         if k <= self.SCALAR_MAX:
             cols = [v.tolist() for v in vals]
-            return np.array([self._point([col[i] for col in cols]) for i in range(k)],
+            return np.array([self.point([col[i] for col in cols]) for i in range(k)],
                             dtype=np.float64).reshape(k, 2).T
         bits = [np.full(k, s, dtype=np.int64) for s in range(u)]  # set index, then mask
         for a, b in self._network:  # after it, vals[0] >= vals[1] >= ... (NaN: all NaN)
@@ -194,7 +194,7 @@ class LayerCake:
             total = total + (h[j] - h[u + j])
         return total + h[u - 1]
 
-    def _point(self, w: list[float]) -> tuple[float, float]:
+    def point(self, w: list[float]) -> tuple[float, float]:
         """`area_moment_rows` for one point in Python floats: the same lookups and the same
         operations in the same order (IEEE double either way), hence the same bits."""
         u = self._u
