@@ -332,8 +332,10 @@ def _motion(eps: Episodes, e: int | None = None) -> Motion:
                   None if accel is None else float(accel[i]), float(eps.m[i]))
 
 
-def _setup(scenarios: Sequence[Scenario]) -> tuple[Episodes, State]:
-    """The edge where scenarios come in: constants and initial state in force-law units."""
+def _setup(scenarios: Sequence[Scenario], predicts: bool = True) -> tuple[Episodes, State]:
+    """The edge where scenarios come in: constants and initial state in force-law units.
+    `predicts` False: the planner sees current velocities whatever the prediction horizon
+    (`Planner.predicts`)."""
     first = scenarios[0]
     dt, k = first.sim.dt, len(first.obstacles)
     with_accel = {s.robot.max_accel is not None for s in scenarios}
@@ -361,7 +363,7 @@ def _setup(scenarios: Sequence[Scenario]) -> tuple[Episodes, State]:
         np.arctan2(to_goal[:, 1], to_goal[:, 0]), np.full(n, STUCK_WINDOW_S)))
     v, v_max, window_s = drive.v0, drive.v_max, drive.window_s
     obs_max = np.array([schedule.fastest(e, base_vel[e]) for e in range(n)]) * m
-    accel_, goal_max = _accel(scenarios, m, dt)
+    accel_, goal_max = _accel(scenarios, m, dt, predicts)
     if accel_ is not None:  # accelerating bodies: as fast as they can get within max_steps
         obs_max = obs_max + accel_[1]
     max_steps = np.array([s.sim.max_steps for s in scenarios], dtype=np.int64)
@@ -393,7 +395,7 @@ def _setup(scenarios: Sequence[Scenario]) -> tuple[Episodes, State]:
     return eps, state
 
 
-def _accel(scenarios: Sequence[Scenario], m: FloatArray, dt: float
+def _accel(scenarios: Sequence[Scenario], m: FloatArray, dt: float, predicts: bool = True
            ) -> tuple[tuple[Accel, FloatArray] | None, FloatArray]:
     """The episodes' accelerations (None when no body accelerates), the most an obstacle's
     speed can grow within max_steps (E,), and the same for the target (E,)."""
@@ -403,7 +405,7 @@ def _accel(scenarios: Sequence[Scenario], m: FloatArray, dt: float
     a_goal = np.array([s.goal.acceleration for s in scenarios], dtype=float) * m[:, None]
     if not (a_obs.any() or a_goal.any()):
         return None, np.zeros(n)
-    horizon = np.array([s.planner.prediction_horizon for s in scenarios])
+    horizon = np.array([s.planner.prediction_horizon if predicts else 0.0 for s in scenarios])
     predict = bool((horizon > 0).any())
     t_max = np.array([s.sim.max_steps for s in scenarios]) * dt
     obs_grow = np.hypot(a_obs[..., 0], a_obs[..., 1]).max(axis=-1, initial=0.0) * t_max
@@ -995,7 +997,7 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
     buffers (`keep_record`; with each episode's limits for the record, its steps and ending)
     or else the metrics tallied on the way (`_Tally`); `stream`: the record's rows go there
     as the buffers fill (`simulate(..., sink=)`, one episode)."""
-    eps, s = _setup(scenarios)
+    eps, s = _setup(scenarios, planner.predicts)
     motions = [_motion(eps, e) for e in range(len(scenarios))] if keep_record else []
     commanded = planner.commands == "velocity"
     n, k = len(scenarios), s.obs.shape[1]
@@ -1304,7 +1306,7 @@ def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: 
     rho0 = np.array([o.influence for o in scn.obstacles], dtype=float) * m
     # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded
     # state: recompute it for all steps in one vectorized call instead of inside the loop.
-    obs_seen, goal_seen = seen_velocities(scn, obs_vel, v_goal, m)
+    obs_seen, goal_seen = seen_velocities(scn, obs_vel, v_goal, m, planner.predicts)
     world = World(x, v, goal, goal_seen, obs, obs_seen, shape, rho0,
                   np.array([scn.robot.radius * m]), motion=motion or motion_of(scn))
     if breakdown:
@@ -1333,11 +1335,12 @@ def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: 
     return record
 
 
-def seen_velocities(scn: Scenario, obs_vel: FloatArray, v_goal: FloatArray, m: float
-                    ) -> tuple[FloatArray, FloatArray]:
+def seen_velocities(scn: Scenario, obs_vel: FloatArray, v_goal: FloatArray, m: float,
+                    predicts: bool = True) -> tuple[FloatArray, FloatArray]:
     """The obstacle and target velocities (force-law units, rows of a record) as the
-    planner saw them: v + a·H with the prediction horizon H, else v itself."""
-    h = scn.planner.prediction_horizon
+    planner saw them: v + a·H with the prediction horizon H, else v itself (also for a
+    planner that does not take the horizon: `predicts` False)."""
+    h = scn.planner.prediction_horizon if predicts else 0.0
     a_obs = np.array([o.acceleration for o in scn.obstacles], dtype=float).reshape(-1, 2) * m
     a_goal = np.array(scn.goal.acceleration, dtype=float) * m
     if h == 0 or not (a_obs.any() or a_goal.any()):
@@ -1349,11 +1352,12 @@ def seen_velocities(scn: Scenario, obs_vel: FloatArray, v_goal: FloatArray, m: f
 CHANNEL_FIELDS = ("f_att", "f_rep", "eta", "k_v_rep", "d", "theta", "dv")
 
 
-def world_at(scn: Scenario, rec: Record, index: int, *, robot: FloatArray | None = None
-             ) -> World:
+def world_at(scn: Scenario, rec: Record, index: int, *, robot: FloatArray | None = None,
+             predicts: bool = True) -> World:
     """Row `index` of a record as planners see it (force-law units, the engine's conversion).
     `robot` (g, 2), scenario units, puts the robot at each of g points instead (moving with
-    its recorded velocity there): a field plot's grid."""
+    its recorded velocity there): a field plot's grid. `predicts`: the planner's
+    `Planner.predicts`."""
     m = scn.units.meters_per_unit / scn.planner.length_unit
     k = len(scn.obstacles)
     x = rec.robot[index] if robot is None else np.asarray(robot, dtype=float)
@@ -1364,7 +1368,7 @@ def world_at(scn: Scenario, rec: Record, index: int, *, robot: FloatArray | None
 
     shape = geometry.stack([o.shape() for o in scn.obstacles]).scaled(np.array([m]))
     obs_vel, v_goal = seen_velocities(scn, rec.obstacle_vel[index].reshape(k, 2) * m,
-                                      rec.goal_vel[index] * m, m)
+                                      rec.goal_vel[index] * m, m, predicts)
     return World(x * m, at(rec.robot_vel[index]), at(rec.goal[index]), at(v_goal / m),
                  rec.obstacles[index].reshape(k, 2) * m, obs_vel,
                  shape.take_episodes(0), np.array([o.influence for o in scn.obstacles],

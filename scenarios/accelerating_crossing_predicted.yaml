@@ -10,4 +10,4 @@ goal: {position: [30, 0], tolerance: 0.5}
 obstacles:
   - {name: crossing, position: [6, -20], acceleration: [0, 0.4], radius: 1.0, influence: 3.0}
 planner: {kind: improved, k_v_rep: 400, prediction_horizon: 6}
-expect: {traditional: collision, improved: stuck, fuzzy: collision, orca: collision, dwa: reached}
+expect: {traditional: collision, improved: stuck, fuzzy: collision, orca: reached, dwa: reached}

@@ -393,3 +393,20 @@ def test_dwa_on_diff_drive_in_lockstep_equals_each_episode_alone():
             np.testing.assert_array_equal(getattr(run.record, name), want, err_msg=name)
         for name, want in alone.record.channels.items():
             np.testing.assert_array_equal(run.record.channels[name], want, err_msg=name)
+
+
+@pytest.mark.parametrize("planner", BASELINES)
+def test_baselines_take_current_velocities_whatever_the_prediction_horizon(planner):
+    """planner.prediction_horizon is the APF planners' option: ORCA and DWA predict from the
+    obstacles' current velocities, so H changes nothing for them, bit for bit (with v + a·H
+    as its current velocity, ORCA collided in accelerating_crossing_predicted)."""
+    scns = bundled_scenarios()
+    now = simulate(load_scenario(scns["accelerating_crossing_predicted"]), planner)
+    base = load_scenario(scns["accelerating_crossing_predicted"])
+    h0 = simulate(base.model_copy(update={"planner": base.planner.model_copy(
+        update={"prediction_horizon": 0.0})}), planner)
+    assert now.metrics.outcome == "reached", now.metrics.reason
+    for name, want in h0.record.arrays().items():
+        np.testing.assert_array_equal(now.record.arrays()[name], want, err_msg=name)
+    for name, want in h0.record.channels.items():
+        np.testing.assert_array_equal(now.record.channels[name], want, err_msg=name)

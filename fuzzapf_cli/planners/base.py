@@ -129,6 +129,11 @@ class Planner:
     #: speed (the APF planners); "velocity" — the velocity (force-law units per second) the
     #: robot is commanded, which the engine limits only by max_accel and max_speed
     commands: ClassVar[Literal["direction", "velocity"]] = "direction"
+    #: whether the planner takes `planner.prediction_horizon` H: True, the engine gives it
+    #: each accelerating body's velocity H seconds on, v + a·H (the APF planners' velocity
+    #: terms); False, the current velocities (the baselines, whose own models predict from
+    #: them: docs/model.md, "Baseline planners")
+    predicts: ClassVar[bool] = True
 
     def __init__(self, cfg: PlannerConfig) -> None:
         self.cfg = cfg

@@ -519,6 +519,7 @@ class DwaPlanner(Planner):
     the point robot's velocity, the differential drive's (v, ω) (docs/model.md, "DWA")."""
 
     commands = "velocity"
+    predicts = False  # current velocities, whatever planner.prediction_horizon
     channels = (
         Channel("velocity", "step", vector=True, label="chosen v", unit="m/s"),
         Channel("heading_term", "step", label="heading term", trace="mean"),

@@ -253,6 +253,7 @@ class OrcaPlanner(Planner):
     robot among the obstacles as non-reacting agents."""
 
     commands = "velocity"
+    predicts = False  # current velocities, whatever planner.prediction_horizon
     channels = (
         Channel("velocity", "step", vector=True, label="chosen v", unit="m/s"),
         Channel("orca_lines", "step", label="ORCA half-planes", trace="max"),

@@ -37,7 +37,8 @@ def field_at(
     planner = make_planner(scn.planner, planner_kind(run.planner))
     x0, x1, y0, y1 = extent
     X, Y = np.meshgrid(np.linspace(x0, x1, n), np.linspace(y0, y1, n))
-    world = world_at(scn, rec, index, robot=np.stack([X.ravel(), Y.ravel()], axis=1))
+    world = world_at(scn, rec, index, robot=np.stack([X.ravel(), Y.ravel()], axis=1),
+                     predicts=planner.predicts)
     f = planner.forces(world)
     potential = planner.potential(world, f)
     if potential is None:
