@@ -111,12 +111,37 @@ def test_map_scenario_runs_logs_and_plots(cli, tmp_path: Path) -> None:
     jsonschema.validate(grid, json.loads(schema.data))
     assert grid["column_count"] == 384 and grid["cell_size"]["x"] == pytest.approx(0.5)
     assert grid["pose"]["position"]["x"] == pytest.approx(-100.0)
-    back = fzlog.read_log(out)  # the log's scenario refers to the map by absolute path
+    back = fzlog.read_log(out)
     assert back.scenario().obstacles[-1].kind == "map"
     np.testing.assert_array_equal(back.record.robot, run.record.robot)
     result = cli("plot", out, "-o", tmp_path / "r.png")
     assert result.exit_code == 0, result.stdout
     assert (tmp_path / "r.png").stat().st_size > 10_000
+
+
+def test_a_moved_log_still_has_its_map(cli, tmp_path: Path) -> None:
+    """The log carries its map files: moved to another folder, with the scenario's map
+    edited and then deleted, it still re-reads the map the run had, and plots."""
+    from fuzzapf_cli.scenario import load_scenario
+
+    (tmp_path / "a").mkdir()
+    scn = load_scenario(_map_scenario(tmp_path / "a"))
+    run = simulate(scn.model_copy(update={"sim": scn.sim.model_copy(
+        update={"max_steps": 40})}), "fuzzy")
+    out = fzlog.write_log(run, tmp_path / "a" / "r.mcap")
+    moved = tmp_path / "elsewhere" / "r.mcap"
+    moved.parent.mkdir()
+    shutil.move(out, moved)
+    (tmp_path / "a" / "m" / "map.pgm").write_bytes(b"P5\n3 3\n255\n" + bytes(9))  # edited
+    back = fzlog.read_log(moved).scenario()
+    grid, want = back.obstacles[-1].shape(), scn.obstacles[-1].shape()
+    np.testing.assert_array_equal(grid.cells, want.cells)
+    assert grid.resolution == want.resolution
+    np.testing.assert_array_equal(grid.origin, want.origin)
+    shutil.rmtree(tmp_path / "a")  # deleted
+    result = cli("plot", moved, "-o", tmp_path / "r.png")
+    assert result.exit_code == 0, result.stdout
+    assert fzlog.read_log(moved).scenario().obstacles[-1].shape().cells.shape == (384, 384)
 
 
 def test_log_shows_each_wall_and_polygon_influence_boundary(tmp_path: Path) -> None:

@@ -18,6 +18,8 @@ from mcap.reader import make_reader
 
 from ..engine import CHANNEL_FIELDS, Record
 from ..scenario import Scenario, parse_scenario
+from .maps import PREFIX as MAPS_PREFIX
+from .maps import with_logged_maps
 from .topics import (
     FIELD_TOPICS,
     FLAT_TOPICS,
@@ -44,10 +46,14 @@ class LoggedRun:
     tool_version: str = ""
     # Record fields the log lacks: NaN arrays of their shape, or None where Record allows it
     missing_fields: tuple[str, ...] = field(default=())
+    # the map files the log carries (attachment name -> bytes; `log.maps`)
+    maps: dict[str, bytes] = field(default_factory=dict)
 
     def scenario(self) -> Scenario:
-        """The run's scenario, parsed back from the logged YAML."""
-        return parse_scenario(self.scenario_yaml, f"{self.path}:scenario.yaml")
+        """The run's scenario, parsed back from the logged YAML (its maps from the log's
+        copies, `log.maps`)."""
+        return parse_scenario(with_logged_maps(self.scenario_yaml, self.maps),
+                              f"{self.path}:scenario.yaml")
 
 
 # Errors a damaged file can raise anywhere inside the mcap reader or the JSON decoding.
@@ -258,4 +264,5 @@ def read_log(path: str | Path) -> LoggedRun:
         topics=_topics(summary),
         tool_version=ours.get("tool_version", ""),
         missing_fields=tuple(missing),
+        maps={k: v for k, v in attached.items() if k.startswith(MAPS_PREFIX)},
     )

@@ -17,6 +17,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 from .. import __version__
 from ..engine import Record, Run
 from ..io_safety import OutputError, atomic_output
+from .maps import map_attachments
 from .scene import (
     arrow_scale,
     force_arrow_scale,
@@ -182,6 +183,9 @@ def _write(run: Run, out: Any, chunks: Iterable[Record], n: int,
     writer.add_metadata("scenario", {"name": name, "yaml": text})
     writer.add_attachment(create_time=0, log_time=0, name="scenario.yaml",
                           media_type="application/yaml", data=text.encode())
+    for att_name, data in map_attachments(scn):  # a moved log still finds its maps
+        writer.add_attachment(create_time=0, log_time=0, name=att_name,
+                              media_type="application/octet-stream", data=data)
     grid_msg = map_message(run)
     if grid_msg is not None:  # the map, once, before the first step (latched)
         gname, _ = MAP_CHANNEL["/map"]

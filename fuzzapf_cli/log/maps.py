@@ -1,0 +1,73 @@
+"""The map files of a run, inside its log: a moved log still re-reads its scenario.
+
+A run's scenario refers to each map by the absolute path of its `map.yaml` (resolved at
+load). The log carries a copy of every map's `map.yaml` and image as MCAP attachments
+`maps/<obstacle index>/map.yaml` and `maps/<obstacle index>/<image name>` (the copied
+`map.yaml` names its image by file name). Reading the log back, `with_logged_maps` points
+the scenario at those copies — extracted once into a content-addressed folder under the
+temporary directory, so the scenario is the one the run had even when the log was moved or
+the original map edited or deleted since.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+import yaml
+
+from ..scenario import Scenario
+
+PREFIX = "maps/"
+
+
+def map_attachments(scn: Scenario) -> list[tuple[str, bytes]]:
+    """(attachment name, bytes) of every map file `scn` reads, in obstacle order."""
+    out = []
+    for j, ob in enumerate(scn.obstacles):
+        if ob.map is None:
+            continue
+        path = Path(ob.map.yaml)
+        meta = yaml.safe_load(path.read_text(encoding="utf-8"))
+        image = Path(str(meta["image"])).expanduser()
+        image = image if image.is_absolute() else path.parent / image
+        meta["image"] = image.name
+        text = yaml.safe_dump(meta, sort_keys=False, default_flow_style=None)
+        out.append((f"{PREFIX}{j}/map.yaml", text.encode()))
+        out.append((f"{PREFIX}{j}/{image.name}", image.read_bytes()))
+    return out
+
+
+def _extracted(files: dict[str, bytes]) -> Path:
+    """A folder holding `files` (name -> bytes), named by their content's hash; written
+    once (each file renamed into place complete), reused by every later read."""
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + hashlib.sha256(files[name]).digest())
+    root = Path(tempfile.gettempdir()) / "fuzzapf-maps" / digest.hexdigest()[:24]
+    for name, data in files.items():
+        target = root / name
+        if target.is_file() and target.read_bytes() == data:
+            continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        part = target.with_name(f".{target.name}.{os.getpid()}.part")
+        part.write_bytes(data)
+        os.replace(part, target)
+    return root
+
+
+def with_logged_maps(scenario_yaml: str, attachments: dict[str, bytes]) -> str:
+    """The logged scenario YAML with each map obstacle's `yaml` pointing at the log's copy
+    of its map (unchanged when the log has none: logs written before maps were embedded)."""
+    maps = {k: v for k, v in attachments.items() if k.startswith(PREFIX)}
+    if not maps:
+        return scenario_yaml
+    data = yaml.safe_load(scenario_yaml)
+    root = _extracted(maps)
+    for j, ob in enumerate(data.get("obstacles") or []):
+        copy = root / PREFIX / str(j) / "map.yaml"
+        if isinstance(ob, dict) and isinstance(ob.get("map"), dict) and copy.is_file():
+            ob["map"]["yaml"] = str(copy)
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100)
