@@ -5,6 +5,7 @@ the error names the file), SIGINT/SIGTERM end a command with one line and exit 1
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import re
 import select
@@ -262,6 +263,46 @@ def test_a_signal_mid_run_says_where_and_keeps_the_previous_log(
     assert lines[0].endswith(f"of 10000000) ({signal.Signals(sig).name})")
     assert out.read_bytes() == PREVIOUS
     assert _leftovers(out.parent) == []
+
+
+@needs_proc
+@pytest.mark.parametrize("no_log", [False, True])
+def test_keep_partial_writes_the_run_so_far_as_a_valid_log(tmp_path: Path,
+                                                            no_log: bool) -> None:
+    """`run --keep-partial P`: SIGTERM mid-run writes the steps so far as a log at P, its
+    outcome `interrupted`, that `inspect` reads; the log at --out keeps its old bytes and
+    nothing else is left (the spool is an anonymous file)."""
+    scn = tmp_path / "long.yaml"
+    scn.write_text(LONG.format(steps=10_000_000))
+    out = tmp_path / "logs" / "long.mcap"
+    out.parent.mkdir()
+    out.write_bytes(PREVIOUS)
+    partial = tmp_path / "partial" / "so_far.mcap"
+    args = ["--no-log"] if no_log else ["-o", str(out)]
+    with _fuzzapf("run", str(scn), *args, "--keep-partial", str(partial),
+                  cwd=tmp_path) as proc:
+        _wait_for(lambda: _cpu_seconds(proc.pid) > 2.5, proc)
+        proc.send_signal(signal.SIGTERM)
+        _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 143, stderr
+    first, last = stderr.strip().splitlines()
+    steps = int(last.split("(step ")[1].split(" of")[0])
+    assert first == f"partial run ({steps} steps, outcome interrupted): {partial}"
+    assert out.read_bytes() == PREVIOUS
+    assert _leftovers(out.parent) == [] and _leftovers(tmp_path) == []
+    assert [p.name for p in partial.parent.iterdir()] == ["so_far.mcap"]
+    info = subprocess.run([sys.executable, "-m", "fuzzapf_cli.cli", "inspect", str(partial),
+                           "--json"], capture_output=True, text=True, check=True)
+    summary = json.loads(info.stdout)
+    assert summary["outcome"] == "interrupted" and summary["metrics"]["steps"] == steps
+    assert summary["topics"]["/state"]["messages"] == steps + 1 > 100
+
+
+def test_keep_partial_must_not_be_the_log(cli: Callable, tmp_path: Path) -> None:
+    out = tmp_path / "run.mcap"
+    result = cli("run", FAST, "-o", out, "--keep-partial", out)
+    assert result.exit_code == 2
+    assert "the same file as the log" in result.stderr
 
 
 @needs_proc

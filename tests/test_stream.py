@@ -111,3 +111,26 @@ def test_streamed_memory_does_not_grow_with_the_run(monkeypatch):
     0.4 MB to 4 MB)."""
     short, long = _peak(2_000), _peak(20_000)
     assert long < 1.1 * short, (short, long)
+
+
+def test_an_interrupted_stream_hands_on_every_step_and_carries_the_run_so_far(tmp_path):
+    scn = parse_scenario(LONG.format(steps=100_000))
+    sink = LogSink(tmp_path / "never.mcap")
+
+    def stop(step, _max_steps):
+        if step == 1234:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt) as info:
+        simulate(scn, sink=sink, chunk=100, progress=stop)
+    part = info.value.partial_run
+    # the progress callback runs after row 1234 is recorded
+    assert part.record is None and part.metrics.steps == 1234 and sink.n == 1235
+    assert part.metrics.outcome == "interrupted"
+    assert part.metrics.reason == "interrupted at t = 1234 s"
+    log = sink.write(part, tmp_path / "partial.mcap")
+    from fuzzapf_cli.log import read_log
+
+    back = read_log(log)
+    assert len(back.record) == 1235 and back.metrics["outcome"] == "interrupted"
+    assert not (tmp_path / "never.mcap").exists()

@@ -15,6 +15,7 @@ from ..errors import EXIT_CHECK_FAILED
 
 if TYPE_CHECKING:
     from ..engine import Record, RecordSink, Run
+    from ..log import LogSink
     from ..scenario import Scenario
 
 from .common import (
@@ -25,6 +26,7 @@ from .common import (
     err,
     interruptible,
     load,
+    loud,
     out,
     output_file,
     plot_errors,
@@ -117,8 +119,35 @@ def _simulate(scn: Scenario, planner: str | None, source: str,
                               sink=None if to is None else sink)
         except SimulationError as exc:
             raise UserError(f"{source}: {exc}") from None
+        except KeyboardInterrupt as exc:  # the run so far, named like the whole run
+            part = getattr(exc, "partial_run", None)
+            if part is not None:
+                part.planner = label
+            raise
     result.planner = label
     return result
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    return os.path.abspath(a) == os.path.abspath(b) or (
+        a.exists() and b.exists() and os.path.samefile(a, b))
+
+
+def _keep_partial(exc: KeyboardInterrupt, sink: LogSink | None, path: Path | None,
+                  where: Where) -> None:
+    """`--keep-partial`: the interrupted run so far (`simulate`'s `exc.partial_run`) as a
+    log at `path`, before the interrupt ends the command. A second interrupt while it is
+    written leaves no file (atomic)."""
+    run = getattr(exc, "partial_run", None)
+    if path is None or sink is None or run is None:
+        return
+    at = where.at
+    where.at = f"writing the partial run {path}"
+    sink.write(run, path)
+    where.at = at
+    with loud():
+        err.print(f"partial run ({run.metrics.steps} steps, outcome interrupted): {path}",
+                  markup=False, soft_wrap=True)
 
 
 def _write_log(run_: Run, path: Path) -> str:
@@ -151,6 +180,13 @@ def run(
         bool, typer.Option("--check", help="Exit 1 if the outcome differs from the "
                            "scenario's expect entry for this planner.")
     ] = False,
+    keep_partial: Annotated[
+        str | None,
+        typer.Option("--keep-partial", metavar="PARTIAL.mcap",
+                     help="If SIGINT or SIGTERM interrupts the simulation, write the run so "
+                     "far as a log at this path, its outcome `interrupted` (the log at --out "
+                     "stays as it was; missing folders are created). Also with --no-log."),
+    ] = None,
 ) -> None:
     """Simulate one scenario with one planner and report the outcome.
 
@@ -174,23 +210,34 @@ def run(
         if no_log and out_path is not None:
             raise UserError("--out and --no-log contradict each other; pass one of them")
         target = None if out_path is None else output_file(out_path)
+        partial = None if keep_partial is None else output_file(keep_partial)
         scn = load(scenario, max_obstacles, streamed=True)
+        if partial is not None and _same_file(partial, target or _log_path(
+                scn, planner or scn.planner.kind)):
+            raise UserError(f"--keep-partial {keep_partial}: the same file as the log; "
+                            "give the partial run a path of its own")
 
         def sinks(label: str) -> list[RecordSink]:
             # streamed: the record goes to the log's spool and the trace, never held whole
             nonlocal traces, sink
             traces = Traces(label)
-            if no_log:
+            if no_log and partial is None:
                 return [traces]
-            sink = LogSink(target or _log_path(scn, label))
+            path = target or _log_path(scn, label)
+            sink = LogSink(None if no_log else path,
+                           folder=(path if partial is None else partial).parent)
             return [sink, traces]
 
         try:
-            with StepProgress(err, f"{scn.name} · {planner or scn.planner.kind}") as bar:
-                result = _simulate(scn, planner, _source(scenario),
-                                   where.steps(scn.sim.dt, bar), sinks)
+            try:
+                with StepProgress(err, f"{scn.name} · {planner or scn.planner.kind}") as bar:
+                    result = _simulate(scn, planner, _source(scenario),
+                                       where.steps(scn.sim.dt, bar), sinks)
+            except KeyboardInterrupt as exc:
+                _keep_partial(exc, sink, partial, where)
+                raise
             log = None
-            if sink is not None:
+            if sink is not None and sink.path is not None:
                 where.at = f"writing the log {sink.path}"
                 log = str(sink.write(result))  # atomic; an OutputError names the file
         finally:
