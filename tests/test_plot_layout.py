@@ -24,6 +24,7 @@ SCENES: dict[str, tuple[str, tuple[str, ...], dict[str, Any]]] = {
     "fig6-stages": ("fig6_stages", ("fuzzy",), {}),
     "room": ("room_furniture", ("fuzzy",), {"panels": ("clearance",)}),
     "turtlebot3": ("turtlebot3_world", ("traditional", "fuzzy"), {"panels": ("clearance",)}),
+    "corridor": ("corridor_side_door", ("fuzzy",), {"panels": ()}),
 }
 MAX_COVERED = 0.005  # share of a path's (or a panel's) points a box may hide
 
@@ -183,3 +184,31 @@ def test_field_colour_bar_sits_beside_its_axes(scene: tuple[str, list[PlotRun], 
     assert 0 <= gap < 0.35 * fig.dpi, f"{name}: colour bar {gap / fig.dpi:.2f} in from its axes"
     for label, _, box in _boxes(fig):
         assert not _overlap(bar, box), f"{name}: {label} covers the colour bar"
+
+
+def test_obstacle_names_sit_next_to_their_bodies(scene: tuple[str, list[PlotRun], Any]) -> None:
+    """A name touches its body's box grown by the influence, give or take a line of text,
+    whatever the shape: a long wall's name is not half a wall's length away."""
+    name, runs, fig = scene
+    scn, rec = runs[0].scenario, runs[0].record
+    ax = fig.axes[0]
+    r = fig.canvas.get_renderer()
+    px_per_pt = fig.dpi / 72
+    crowded = len(scn.obstacles) > 4
+    seen = 0
+    for j, ob in enumerate(scn.obstacles):
+        label = str(j) if crowded else (ob.name or f"obstacle {j}")
+        texts = [t for t in ax.texts if t.get_text() == label and t.get_visible()]
+        shape = ob.shape()
+        if not texts or shape.backdrop:
+            continue
+        lb = texts[0].get_window_extent(r)
+        x0, y0, x1, y1 = shape.bounds(0) + np.tile(rec.obstacles[0, j], 2)
+        grow = ob.influence
+        (bx0, by0), (bx1, by1) = ax.transData.transform([(x0 - grow, y0 - grow),
+                                                         (x1 + grow, y1 + grow)])
+        dx = max(0.0, lb.x0 - bx1, bx0 - lb.x1)
+        dy = max(0.0, lb.y0 - by1, by0 - lb.y1)
+        assert np.hypot(dx, dy) <= 14 * px_per_pt, (name, label, dx, dy)
+        seen += 1
+    assert seen or len(scn.obstacles) < 2, name

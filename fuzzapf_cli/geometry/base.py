@@ -13,7 +13,7 @@ radius `inflate` (a scalar or (...,)):
   straight line (both bodies move uniformly within a step), and when (fraction of the step);
 * `first_contact(rel, disp, inflate)` → the first fraction of the step at which ρ = 0;
 * `reach()` → (k,) the distance from the reference point to the farthest body point (plot
-  extents, zoom boxes);
+  extents, zoom boxes); `bounds(i)` obstacle i's box around it (where a figure names it);
 * `scene_primitives(i, ...)` / `draw(ax, i, ...)`: obstacle i as Foxglove primitives (the log)
   and as matplotlib artists (the plot and the GIF; matplotlib is imported only when
   drawing). `draw` returns the artists it added: the GIF moves a moving body by
@@ -90,6 +90,12 @@ class Shape:
 
     def reach(self) -> FloatArray:
         raise NotImplementedError
+
+    def bounds(self, i: int) -> FloatArray:
+        """Obstacle i's body as a box around its reference point, (x0, y0, x1, y1) (where
+        figures write its name): ±reach unless a shape knows better."""
+        r = float(np.ravel(self.reach())[i]) if np.ndim(self.reach()) else float(self.reach())
+        return np.array([-r, -r, r, r])
 
     def take(self, index: ArrayLike) -> Shape:
         """The shapes of the obstacles at `index` (last axis)."""
@@ -174,6 +180,10 @@ class Mixed(Shape):
     def vertices(self, i: int) -> FloatArray | None:
         shape, j = self._locate(i)
         return shape.vertices(j)
+
+    def bounds(self, i: int) -> FloatArray:
+        shape, j = self._locate(i)
+        return shape.bounds(j)
 
     def swept_gap(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
         out_gap, out_frac = np.empty(rel.shape[:-1]), np.empty(rel.shape[:-1])

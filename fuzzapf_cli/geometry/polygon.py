@@ -499,6 +499,10 @@ class Polygon(Shape):
         ends = np.concatenate([self.a, self.b], axis=-2)
         return np.sqrt((ends * ends).sum(axis=-1).max(axis=-1))
 
+    def bounds(self, i: int) -> FloatArray:
+        v = self.outlines[i]
+        return np.concatenate([v.min(axis=0), v.max(axis=0)])
+
     def vertices(self, i: int) -> FloatArray:
         """Obstacle i's outline (n, 2) in its reference frame (scenario units); for the ORCA
         baseline's obstacles and for drawing."""

@@ -77,22 +77,24 @@ def time_stamp_spots(xy: Sequence[float], first: str) -> list[Spot]:
     return (right + left if first == "right" else left + right) + around
 
 
-def ring_spots(centre: Sequence[float], reach: float) -> list[Spot]:
-    """Spots just outside a circle of radius `reach` (data units) around `centre`: below it
-    first (where the paper writes obstacle names), then above, beside and diagonal."""
+def box_spots(centre: Sequence[float], bounds: Sequence[float]) -> list[Spot]:
+    """Spots just outside a box `bounds` (x0, y0, x1, y1 around `centre`, data units):
+    below it first (where the paper writes obstacle names), then above, beside, at its
+    corners, and a little farther below and above."""
     cx, cy = float(centre[0]), float(centre[1])
-    d = reach / np.sqrt(2)
+    x0, y0, x1, y1 = (cx + bounds[0], cy + bounds[1], cx + bounds[2], cy + bounds[3])
+    mx, my = (x0 + x1) / 2, (y0 + y1) / 2
     return [
-        Spot((cx, cy - reach), (0, -2), "center", "top"),
-        Spot((cx, cy + reach), (0, 2), "center", "bottom"),
-        Spot((cx + reach, cy), (2, 0), "left", "center"),
-        Spot((cx - reach, cy), (-2, 0), "right", "center"),
-        Spot((cx + d, cy - d), (2, -2), "left", "top"),
-        Spot((cx - d, cy - d), (-2, -2), "right", "top"),
-        Spot((cx + d, cy + d), (2, 2), "left", "bottom"),
-        Spot((cx - d, cy + d), (-2, 2), "right", "bottom"),
-        Spot((cx, cy - reach), (0, -12), "center", "top"),
-        Spot((cx, cy + reach), (0, 12), "center", "bottom"),
+        Spot((mx, y0), (0, -2), "center", "top"),
+        Spot((mx, y1), (0, 2), "center", "bottom"),
+        Spot((x1, my), (2, 0), "left", "center"),
+        Spot((x0, my), (-2, 0), "right", "center"),
+        Spot((x1, y0), (0, -2), "left", "top"),
+        Spot((x0, y0), (0, -2), "right", "top"),
+        Spot((x1, y1), (0, 2), "left", "bottom"),
+        Spot((x0, y1), (0, 2), "right", "bottom"),
+        Spot((mx, y0), (0, -12), "center", "top"),
+        Spot((mx, y1), (0, 12), "center", "bottom"),
     ]
 
 

@@ -13,9 +13,8 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
     from matplotlib.axes import Axes
 
 
-from .declutter import Label, planned_legend, ring_spots, time_stamp_spots
+from .declutter import Label, Spot, box_spots, planned_legend, time_stamp_spots
 from .layout import (
-    body_reach,
     is_backdrop,
     is_moving,
     longest_run,
@@ -81,12 +80,21 @@ def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
             continue
         if len(scn.obstacles) > MAX_NAMED:
             # crowded: names below the influence circles would overlap; the index (as in
-            # "obstacle 3" of the panels) fits on the body
-            art = ax.annotate(str(j), track[first], ha="center", va="center",
-                              fontsize=5.5, color="black", zorder=6)
-            names.append(Label(art, [], droppable=False, fixed=True))
+            # "obstacle 3" of the panels) fits on the body, where its reference point is on
+            # it (a disc's centre); else (a room's walls) just outside the body
+            shape = ob.shape()
+            on_body = float(np.ravel(shape.clearance(np.zeros((1, 2)))[0])[0]) <= 0
+            spots = box_spots(track[first], shape.bounds(0))
+            where = Spot(tuple(track[first]), (0, 0), "center", "center") if on_body \
+                else spots[0]
+            art = ax.annotate(str(j), where.xy, xytext=where.offset,
+                              textcoords="offset points", ha=where.ha, va=where.va,
+                              fontsize=5.5, color="black" if on_body else c, zorder=6)
+            names.append(Label(art, [] if on_body else spots, droppable=False,
+                               fixed=on_body))
         elif len(scn.obstacles) > 1 or ob.name:
-            spots = ring_spots(track[first], body_reach(ob) + ob.influence)
+            pad = ob.influence * np.array([-1.0, -1.0, 1.0, 1.0])
+            spots = box_spots(track[first], ob.shape().bounds(0) + pad)
             art = ax.annotate(obstacle_name(scn, j), spots[0].xy, xytext=spots[0].offset,
                               textcoords="offset points", fontsize=7, color=c,
                               ha=spots[0].ha, va=spots[0].va, zorder=6)
