@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Mapping
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -590,16 +591,10 @@ def _segment_sums(f: FloatArray, starts: IntArray) -> list[FloatArray]:
     return [_ordered_sum(f[a:b]) for a, b in zip(starts.tolist(), ends, strict=True)]
 
 
-def _factor_rules(segments: list[list[tuple[int, int]]],
-                  norm: Callable[[FloatArray, FloatArray], FloatArray],
-                  ) -> Callable[[FloatArray, FloatArray], list[FloatArray]]:
-    """Strength of each set from two inputs' (sets, k) membership rows, for rules given per
-    set as (row of input 0, row of input 1) pairs: max over the rules of norm(a_i, b_j),
-    computed as max_i norm(a_i, max_j b_j) (or grouped by j, whichever takes fewer calls).
-
-    Exact, bit for bit, for norm min or max: min(a, max(b1, b2)) = max(min(a, b1),
-    min(a, b2)) for all reals (they only select), and NaN propagates either way. (Not for
-    prod: a membership may be negative, e.g. a dsigmf.)"""
+def _factor_plan(segments: list[list[tuple[int, int]]],
+                 ) -> list[tuple[int, tuple[tuple[int, tuple[int, ...]], ...]]]:
+    """Per set: (side, ((outer row, inner rows), ...)) grouping its rules' (i, j) pairs by
+    input `side` (the one that takes fewer operations)."""
     plan = []
     for pairs in segments:
         options = []
@@ -610,7 +605,22 @@ def _factor_rules(segments: list[list[tuple[int, int]]],
             cost = sum(len(v) for v in groups.values()) + len(groups)
             options.append((cost, side, tuple((k, tuple(sorted(set(v))))
                                               for k, v in sorted(groups.items()))))
-        plan.append(min(options)[1:])
+        best = min(options)
+        plan.append((best[1], best[2]))
+    return plan
+
+
+def _factor_rules(segments: list[list[tuple[int, int]]],
+                  norm: Callable[[FloatArray, FloatArray], FloatArray],
+                  ) -> Callable[[FloatArray, FloatArray], list[FloatArray]]:
+    """Strength of each set from two inputs' (sets, k) membership rows, for rules given per
+    set as (row of input 0, row of input 1) pairs: max over the rules of norm(a_i, b_j),
+    computed as max_i norm(a_i, max_j b_j) (or grouped by j, whichever takes fewer calls).
+
+    Exact, bit for bit, for norm min or max: min(a, max(b1, b2)) = max(min(a, b1),
+    min(a, b2)) for all reals (they only select), and NaN propagates either way. (Not for
+    prod: a membership may be negative, e.g. a dsigmf.)"""
+    plan = _factor_plan(segments)
     maximum = np.maximum
 
     def strengths(a: FloatArray, b: FloatArray) -> list[FloatArray]:
@@ -640,14 +650,31 @@ def _few_points(segments: list[list[tuple[int, int]]], cake: LayerCake, fallback
     """The paper's path for a few points in Python floats: set strengths max over the rules
     of min(a_i, b_j) (min and max select, so the same values as the rows), the layer cake's
     `point` (the same bits as its vectorised path) and one IEEE division each."""
+    # max_i min(a_i, max_j b_j) per set (fewer Python calls), the inner rows read by one
+    # itemgetter each (None: a single row)
+    plan = [(side, tuple((o, ins[0], itemgetter(*ins) if len(ins) > 1 else None)
+                         for o, ins in groups))
+            for side, groups in _factor_plan(segments)]
+    point = cake.point
+
     def evaluate(a: FloatArray, b: FloatArray) -> FloatArray:
         out = []
         for ai, bi in zip(a.tolist(), b.tolist(), strict=True):
-            if any(v != v for v in ai) or any(v != v for v in bi):
+            total = sum(ai) + sum(bi)  # memberships are finite unless NaN
+            if total != total:
                 out.append(math.nan)  # NaN in: NaN out, as the vectorised path
                 continue
-            area, moment = cake.point([max([min(ai[i], bi[j]) for i, j in seg])
-                                       for seg in segments])
+            both = (ai, bi)
+            w = []
+            for side, groups in plan:
+                outer, inner = both[side], both[1 - side]
+                best = -math.inf
+                for o, first, rows in groups:
+                    v = min(outer[o], inner[first] if rows is None else max(rows(inner)))
+                    if v > best:
+                        best = v
+                w.append(best)
+            area, moment = point(w)
             out.append(fallback if area == 0.0 else moment / area)
         return np.array(out, dtype=np.float64)
     return evaluate
