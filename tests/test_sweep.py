@@ -522,20 +522,12 @@ def test_lockstep_equals_per_episode_runs(write: Callable[..., Path], planner: s
 
 def test_sweep_rows_equal_per_episode_rows(write: Callable[..., Path], tmp_path: Path) -> None:
     """The default engine (lockstep for the batch-invariant planners, fuzzy included) gives
-    the rows of per-episode runs: the same outcomes, steps and integers, every float to 1e-9
-    (not bit for bit: one episode's force magnitude comes from math.hypot, many episodes'
-    from np.hypot, which may differ in the last bit)."""
+    the rows of per-episode runs, bit for bit."""
     plan = Plan.load(write(LOCKSTEP.format(planners=json.dumps(list(planner_names())))
                            .replace("episodes: 200", "episodes: 40")))
     auto = run_sweep(plan, tmp_path / "auto.csv")
     alone = run_sweep(plan, tmp_path / "alone.csv", lockstep=False)
-    for a, b in zip(_strip(auto.rows), _strip(alone.rows), strict=True):
-        assert a.keys() == b.keys()
-        for k, v in a.items():
-            if isinstance(v, float) and isinstance(b[k], float):
-                assert v == pytest.approx(b[k], rel=1e-9, abs=1e-12, nan_ok=True), k
-            else:
-                assert v == b[k], k
+    assert _strip(auto.rows) == _strip(alone.rows)
 
 
 def test_cli_unusable_draws_and_base(cli: Callable[..., Any], write: Callable[..., Path],
