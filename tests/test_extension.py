@@ -1,6 +1,7 @@
 """The extension points used the way the README's "Architecture" says: a planner defined in
-another distribution (found through the `fuzzapf.planners` entry-point group) and a new
-obstacle shape (a subclass in `geometry`'s registry plus its spelling in the schema)."""
+another distribution (found through the `fuzzapf.planners` entry-point group), a new
+obstacle shape (a subclass in `geometry`'s registry plus its spelling in the schema), a new
+escape strategy and a new fuzzy file format (one registration each)."""
 
 from __future__ import annotations
 
@@ -12,12 +13,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzapf_cli import geometry
+from fuzzapf_cli import escapes, geometry
 from fuzzapf_cli.engine import simulate
+from fuzzapf_cli.fuzzy import Controller, FuzzySystem, formats, paper_controllers
 from fuzzapf_cli.geometry.base import _inflate
 from fuzzapf_cli.log import read_log
 from fuzzapf_cli.planners import registry
-from fuzzapf_cli.scenario import ScenarioError, load_scenario, parse_scenario, resolve_scenario
+from fuzzapf_cli.scenario import (
+    ScenarioError,
+    bundled_dir,
+    load_scenario,
+    parse_scenario,
+    resolve_scenario,
+)
 
 PLUGIN = '''
 """A planner outside fuzzapf: the traditional APF with twice the repulsion gain."""
@@ -201,3 +209,103 @@ def test_a_new_shape_moves_the_robot_around_it():
     assert run.metrics.min_clearance > 0
     assert run.metrics.outcome == "reached", run.metrics.reason
     geometry.SHAPES.pop("square")
+
+
+# --------------------------------------------------------------------------- a new escape
+
+
+class SideStep(escapes.Escape):
+    """Forty steps straight up (+y), then back to the planner: an escape written the way the
+    README says one is added."""
+
+    steered = 0
+
+    def engage(self, x, goal, rho, n_hat, rho0):  # type: ignore[no-untyped-def]
+        self.left = 40
+
+    def command(self, x, goal, rho, n_hat, rho0, toward):  # type: ignore[no-untyped-def]
+        self.left -= 1
+        if self.left < 0:
+            return None
+        type(self).steered += 1
+        return np.array([0.0, 1.0])
+
+
+@pytest.fixture
+def side_step() -> Iterator[str]:
+    escapes.register_escape("side_step")(SideStep)
+    SideStep.steered = 0
+    yield "side_step"
+    escapes.ESCAPES.pop("side_step")
+
+
+def test_a_new_escape_takes_over_when_stuck(side_step, cli):
+    """local_minimum leaves the paper's fuzzy planner stuck; the new strategy, named in
+    `planner.escape` or as PLANNER+STRATEGY (run, compare, expect:), steps it out."""
+    text = (bundled_dir() / "local_minimum.yaml").read_text()
+    by_key = simulate(parse_scenario(text.replace(
+        "planner: {kind: fuzzy}", f"planner: {{kind: fuzzy, escape: {side_step}}}"), "l.yaml"))
+    assert by_key.metrics.outcome == "reached" and SideStep.steered == 40
+    v = by_key.record.robot_vel
+    assert ((np.abs(v[:, 0]) < 1e-12) & (v[:, 1] > 0)).sum() == 40  # its direction, its steps
+    by_name = simulate(parse_scenario(text, "l.yaml"), f"fuzzy+{side_step}")
+    np.testing.assert_array_equal(by_name.record.robot, by_key.record.robot)
+    scn = parse_scenario(text.replace("fuzzy+wall_follow: reached",
+                                      f"fuzzy+{side_step}: reached"), "l.yaml")
+    assert scn.expect.outcomes()[f"fuzzy+{side_step}"] == "reached"
+    res = cli("compare", "fuzzy", f"fuzzy+{side_step}", "--scenario", "local_minimum",
+              "--no-log", "--json")
+    assert res.exit_code == 0, res.stdout
+    assert [r["outcome"] for r in json.loads(res.stdout)["results"]] == ["stuck", "reached"]
+
+
+# --------------------------------------------------------------------------- a new file format
+
+
+def _parse_json(text: str, path: str) -> tuple[dict, dict]:
+    try:
+        return json.loads(text), {}
+    except json.JSONDecodeError as exc:
+        raise formats.FuzzyFileError(path, exc.lineno, exc.msg) from None
+
+
+def _dump_json(system: FuzzySystem) -> tuple[str, list[str]]:
+    return json.dumps(system.model_dump(mode="json"), indent=1) + "\n", []
+
+
+@pytest.fixture
+def json_format() -> Iterator[str]:
+    formats.register(formats.Format("fuzzy system as JSON", ".fzj", _parse_json, _dump_json))
+    yield ".fzj"
+    formats.FORMATS.pop(".fzj")
+
+
+def test_a_new_fuzzy_file_format_is_found_by_suffix(json_format, cli, tmp_path):
+    """Written the way the README says: `fuzzy convert`, `eval` and `show` and a scenario's
+    controller reference find it by its suffix; errors in it are located."""
+    eta = tmp_path / f"eta{json_format}"
+    res = cli("fuzzy", "convert", "eta", eta)
+    assert res.exit_code == 0, res.stdout + res.stderr
+    assert (Controller(formats.read_system(eta)).to_dict()
+            == {"name": "eta", **paper_controllers()["eta"].to_dict()})  # convert names it
+    got = json.loads(cli("fuzzy", "eval", eta, "--input", "d=0.3", "--input", "theta=1",
+                         "--json").stdout)
+    want = paper_controllers()["eta"].evaluate(np.array(0.3), np.array(1.0))
+    assert list(got["outputs"].values()) == [float(want)]
+    scn = parse_scenario(textwrap.dedent(f"""
+        robot: {{start: [0, 0], velocity: [0.5, 0]}}
+        goal: {{position: [20, 0]}}
+        obstacles: [{{position: [10, 1]}}]
+        planner: {{kind: fuzzy, fuzzy: {{eta: {{file: {eta}}}}}}}
+    """))
+    default = parse_scenario(textwrap.dedent("""
+        robot: {start: [0, 0], velocity: [0.5, 0]}
+        goal: {position: [20, 0]}
+        obstacles: [{position: [10, 1]}]
+        planner: {kind: fuzzy}
+    """))
+    np.testing.assert_array_equal(simulate(scn).record.eta, simulate(default).record.eta)
+    bad = tmp_path / f"bad{json_format}"
+    bad.write_text('{"inputs": [\n  oops]}\n')
+    res = cli("fuzzy", "show", bad)
+    assert res.exit_code == 2 and f"{bad}:2:" in res.stderr
