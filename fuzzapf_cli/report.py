@@ -707,10 +707,6 @@ def _pct(v: float | None) -> str:
     return "–" if v is None else f"{100 * v:.1f}%"
 
 
-def _opt(v: float | None, digits: int = 4) -> str:
-    return "–" if v is None else f"{v:.{digits}g}"
-
-
 def _p_value(p: float) -> str:
     if p == 0.0:  # below the smallest double: the exact value underflows
         return "< 1e-300"
@@ -734,9 +730,9 @@ def sweep_tables(summary: Mapping[str, Any], title: str | None = None) -> Group:
         rates.add_row(escape(name), _pct(s["success_rate"]), f"{_pct(lo)}–{_pct(hi)}",
                       _pct(s["collisions_rate"]), _pct(s["stuck_rate"]),
                       _pct(s["timeout_rate"]))
-        medians.add_row(escape(name), _opt(s["median_time_to_goal"]),
-                        _opt(s["iqr_time_to_goal"], 3), _opt(s["median_path_length"]),
-                        _opt(s["iqr_path_length"], 3))
+        medians.add_row(escape(name), _num(s["median_time_to_goal"]),
+                        _num(s["iqr_time_to_goal"], digits=3), _num(s["median_path_length"]),
+                        _num(s["iqr_path_length"], digits=3))
     head = Text(f"{title}: " if title else "", style="bold")
     head.append(f"{summary['worlds']} worlds ({summary['episodes']} episodes)", style="")
     parts: list[RenderableType] = [head, rates,

@@ -34,6 +34,8 @@ fuzzy_app = typer.Typer(
 )
 app.add_typer(fuzzy_app, name="fuzzy")
 
+SystemFileArg = Annotated[str | None, typer.Argument(
+    metavar="[FILE]", help="A .fis or .fll file. Default: the paper's two controllers.")]
 ScenarioOpt = Annotated[str | None, typer.Option(
     "--scenario", "-s", metavar="SCENARIO",
     help="Use this scenario's planner.fuzzy section. Default: the paper's controllers.")]
@@ -97,9 +99,7 @@ def _pairs(items: list[str] | None, what: str = "--input") -> dict[str, float]:
 @fuzzy_app.command("show")
 @unwrapped
 def fuzzy_show(
-    file: Annotated[str | None, typer.Argument(
-        metavar="[FILE]", help="A .fis or .fll file. Default: the paper's two controllers.")
-    ] = None,
+    file: SystemFileArg = None,
     scenario: ScenarioOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
@@ -245,9 +245,7 @@ def _eval_csv(c: Controller, path: str, target: Path) -> int:
 @fuzzy_app.command("surface")
 @unwrapped
 def fuzzy_surface(
-    file: Annotated[str | None, typer.Argument(
-        metavar="[FILE]", help="A .fis or .fll file. Default: the paper's two controllers.")
-    ] = None,
+    file: SystemFileArg = None,
     out_file: Annotated[str, typer.Option(
         "--out", "-o", metavar="OUT.png|svg|pdf",
         help="The figure to write (missing folders are created).")] = "fig3.png",

@@ -58,6 +58,22 @@ def split_variant(name: str) -> tuple[str, str | None]:
     return base, strategy
 
 
+def unknown_planner(name: str, *, variants: bool = True) -> str | None:
+    """None when `name` is a registered planner (with `variants`, also PLANNER+STRATEGY of a
+    registered planner and escape strategy), else the message that says so, naming the
+    registered ones: the one check of `planner.kind`, `expect:` keys and a sweep's planners."""
+    from ..errors import did_you_mean
+    from ..escapes import escape_names
+
+    known = planner_names()
+    base, sep, strategy = name.partition(VARIANT)
+    if base in known and (not sep or (variants and strategy in escape_names())):
+        return None
+    also = f"; escape variants PLANNER{VARIANT}{'|'.join(escape_names())}" if variants else ""
+    return f"unknown planner {name!r} (registered: {', '.join(known)}{also})" + did_you_mean(
+        name, known)
+
+
 def planner_class(name: str) -> type[Planner]:
     """The planner class registered as `name` (an escape variant: its planner's class);
     KeyError naming the known ones otherwise."""

@@ -14,8 +14,6 @@ from pydantic import (
     Field,
 )
 
-from ..errors import did_you_mean
-
 Num = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 
 
@@ -44,10 +42,11 @@ def registered_planners() -> tuple[str, ...]:
 
 
 def _known_planner(name: str) -> str:
-    known = registered_planners()
-    if name not in known:
-        raise ValueError(f"unknown planner {name!r} (registered: {', '.join(known)})"
-                         + did_you_mean(name, known))
+    from ..planners.registry import unknown_planner
+
+    problem = unknown_planner(name, variants=False)
+    if problem is not None:
+        raise ValueError(problem)
     return name
 
 

@@ -16,7 +16,6 @@ from pydantic import (
 )
 
 from .. import geometry
-from ..errors import did_you_mean
 from ..fuzzy import (
     FuzzyConfig,
     paper_fuzzy,
@@ -359,12 +358,6 @@ def _escapes() -> tuple[str, ...]:
     return escape_names()
 
 
-def _variant_of(key: str, known: tuple[str, ...]) -> bool:
-    """`key` is PLANNER+STRATEGY of a registered planner and escape strategy."""
-    base, sep, strategy = key.partition("+")
-    return bool(sep) and base in known and strategy in _escapes()
-
-
 def _expect_schema(schema: dict[str, Any]) -> None:
     """One optional key per registered planner (the registry is the one list), and their
     escape variants PLANNER+STRATEGY."""
@@ -388,11 +381,10 @@ class Expect(BaseModel):
     @classmethod
     def _registered(cls, data: Any) -> Any:
         if isinstance(data, dict):
-            known = registered_planners()
-            bad = [((key,), f"unknown planner {key!r} (registered: {', '.join(known)}, and "
-                    f"escape variants PLANNER+{'|'.join(_escapes())})"
-                    + did_you_mean(str(key), known)) for key in data
-                   if key not in known and not _variant_of(str(key), known)]
+            from ..planners.registry import unknown_planner
+
+            bad = [((key,), problem) for key in data
+                   if (problem := unknown_planner(str(key))) is not None]
             if bad:
                 raise Located(bad)
         return data

@@ -24,7 +24,6 @@ from pydantic import (
     model_validator,
 )
 
-from ..planners import planner_names
 from ..randomized import KINDS
 from ..scenario import Located, Problem, Scenario, ScenarioError
 from ..scenario.problems import did_you_mean as _did_you_mean
@@ -152,19 +151,10 @@ class SweepSpec(_Model):
     @field_validator("planners")
     @classmethod
     def _registered(cls, names: list[str]) -> list[str]:
-        from ..planners.registry import VARIANT, split_variant
+        from ..planners.registry import unknown_planner
 
-        known = planner_names()
-
-        def registered(name: str) -> bool:  # a planner, or its escape variant PLANNER+STRATEGY
-            try:
-                return split_variant(name)[0] in known
-            except ValueError:
-                return False
-
-        bad = [((i,), f"unknown planner {n!r} (registered: {', '.join(known)}; escape "
-                f"variants PLANNER{VARIANT}STRATEGY){_did_you_mean(n, known)}")
-               for i, n in enumerate(names) if not registered(n)]
+        bad = [((i,), problem) for i, n in enumerate(names)
+               if (problem := unknown_planner(n)) is not None]
         bad += [((i,), f"planner {n!r} is listed twice") for i, n in enumerate(names)
                 if n in names[:i]]
         if bad:
