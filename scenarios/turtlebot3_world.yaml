@@ -13,4 +13,4 @@ obstacles:
   - {name: crossing walker, position: [2, -14], velocity: [0.0, 0.4], radius: 1.5, influence: 3.0}
   - {name: oncoming walker, position: [16, 6], velocity: [-0.35, -0.1], radius: 1.5, influence: 3.0}
 planner: {kind: fuzzy}
-expect: {traditional: reached, improved: reached, fuzzy: reached, orca: null, dwa: reached}
+expect: {traditional: reached, improved: reached, fuzzy: reached, orca: reached, dwa: reached}

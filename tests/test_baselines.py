@@ -224,10 +224,41 @@ def test_orca_refuses_shapes_it_cannot_represent():
               motion=motion_of(_scn()))
     assert p.resultant(w)[0].shape == (2,)
     w.shape = Wall()
-    with pytest.raises(FuzzapfError, match=r"discs and straight-edged obstacles.*wall"):
+    with pytest.raises(FuzzapfError, match=r"discs and straight-edged obstacles and maps.*wall"):
         p.resultant(w)
-    with pytest.raises(FuzzapfError, match="map obstacles"):  # no RVO2 counterpart
-        simulate(load_scenario(bundled_scenarios()["turtlebot3_world"]), "orca")
+
+
+def test_orca_sees_a_map_as_rectangles_tiling_its_occupied_cells():
+    """Each occupied cell of the map's (padded) grid lies in exactly one rectangle, and the
+    rectangles cover nothing else: their areas add up to the occupied cells'."""
+    from fuzzapf_cli import geometry
+    from fuzzapf_cli.geometry import Grid
+    from fuzzapf_cli.planners.orca import map_rectangles
+
+    scn = load_scenario(bundled_scenarios()["turtlebot3_world"])
+    shape = geometry.stack([o.shape() for o in scn.obstacles])
+    grid = next(p for p, _ in shape.groups if isinstance(p, Grid))
+    rects = map_rectangles(grid)
+    occ = grid.sdf < 0.0
+    res = grid.resolution
+    assert grid.yaw == 0.0  # so the rectangles are axis-aligned boxes here
+    lo = np.array([r.min(axis=0) for r in rects])
+    hi = np.array([r.max(axis=0) for r in rects])
+    area = ((hi - lo).prod(axis=1)).sum()
+    assert area == pytest.approx(occ.sum() * res * res, rel=1e-12)
+    j, i = np.nonzero(occ)
+    centres = grid.origin + (np.stack([i, j], axis=1) + 0.5) * res
+    inside = ((centres[:, None, :] > lo) & (centres[:, None, :] < hi)).all(axis=-1)
+    assert (inside.sum(axis=1) == 1).all()
+    for r in rects:  # counter-clockwise, as RVO2 wants
+        x, y = r[:, 0], r[:, 1]
+        assert np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)) > 0
+
+
+def test_orca_finds_its_way_on_a_map():
+    run = simulate(load_scenario(bundled_scenarios()["turtlebot3_world"]), "orca")
+    assert run.metrics.outcome == "reached", run.metrics.reason
+    assert run.metrics.min_clearance > 0.05  # the safety margin, against the map's field
 
 
 def _wall_scn(velocity: tuple[float, float] = (0.0, 0.0),

@@ -40,7 +40,7 @@ def test_bundled_scenario_outcome_matches_expect(name, planner, outcome):
 
 def test_every_bundled_scenario_states_all_planners():
     """Every planner's outcome is stated; null only where the planner refuses the scenario
-    (orca: a map has no RVO2 counterpart), and then it must refuse it as a user error."""
+    (none today), and then it must refuse it as a user error."""
     for scn in BUNDLED.values():
         for planner, outcome in scn.expect.outcomes().items():
             if outcome is None:

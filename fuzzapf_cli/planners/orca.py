@@ -16,9 +16,10 @@ the other half): that is ORCA's definition and no option of the library, and aga
 non-reacting obstacle the robot converges onto contact, hence the safety margin.
 
 Straight-edged obstacles (segments, polylines, polygons, rectangles) that stand still are
-RVO2's static obstacles (the robot takes full responsibility for those); a map, or a moving
-polygon, is a user error. RVO2 computes in single precision, in world coordinates (its static
-obstacles are fixed in them).
+RVO2's static obstacles (the robot takes full responsibility for those), and so is a map, as
+rectangles tiling its occupied cells (`map_rectangles`); a moving polygon is a user error.
+RVO2 computes in single precision, in world coordinates (its static obstacles are fixed in
+them).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import FuzzapfError
-from ..geometry import Disc, Mixed, Polygon, Shape
+from ..geometry import Disc, Grid, Mixed, Polygon, Shape
 from .base import Channel, FloatArray, Forces, Planner, World
 from .registry import register
 
@@ -166,8 +167,8 @@ Straight = list[tuple[int, FloatArray, bool]]  # (obstacle index, outline, close
 
 def bodies(shape: Shape, k: int) -> tuple[NDArray[np.intp], FloatArray, Straight]:
     """How RVO2 sees the obstacles: the indices of the discs (agents) and their radii
-    (..., k_discs), and (index, outline, closed) of the straight-edged ones (static
-    obstacles). Any other body (a map) is a user error."""
+    (..., k_discs), and (index, outline, closed) of the straight-edged ones and of a map's
+    rectangles (static obstacles). Any other body is a user error."""
     groups = shape.groups if isinstance(shape, Mixed) else [(shape, np.arange(k))]
     discs, radii, polys = [], [], []
     for part, idx in groups:
@@ -177,14 +178,52 @@ def bodies(shape: Shape, k: int) -> tuple[NDArray[np.intp], FloatArray, Straight
         elif isinstance(part, Polygon):
             polys += [(int(i), part.outlines[j], bool(part.closed[j]))
                       for j, i in enumerate(np.asarray(idx).tolist())]
+        elif isinstance(part, Grid):  # a map: one obstacle, its occupied cells as rectangles
+            (i,) = np.asarray(idx).tolist()
+            polys += [(int(i), rect, True) for rect in map_rectangles(part)]
         else:
             raise OrcaShapes(f"the orca planner takes discs and straight-edged obstacles "
-                             f"(RVO2 agents and polygons); this scenario has "
+                             f"and maps (RVO2 agents and polygons); this scenario has "
                              f"{getattr(part, 'kind', '') or 'other'} obstacles")
     if discs:
         order = np.concatenate(discs)
         return order, np.concatenate(radii, axis=-1), polys
     return np.zeros(0, dtype=np.intp), np.zeros((0,)), polys
+
+
+def map_rectangles(grid: Grid) -> list[FloatArray]:
+    """A map's occupied cells (those of its padded field whose centre lies inside, D < 0:
+    the map's cells, and the ring beyond it when unknown counts as occupied) as RVO2
+    polygons: runs of occupied cells along each row, merged with the same run of the rows
+    above into one rectangle, so the rectangles tile exactly the union of occupied cells.
+    Each is four corners counter-clockwise, relative to the map's reference point in
+    scenario units (origin + yaw rotation of the grid's own frame). Cached on the grid."""
+    cached = getattr(grid, "_rvo2_rectangles", None)
+    if cached is not None:
+        return cached  # type: ignore[no-any-return]
+    occ = grid.sdf < 0.0
+    h = occ.shape[0]
+    edge = np.diff(np.pad(occ.astype(np.int8), ((0, 0), (1, 1))), axis=1)
+    boxes: list[tuple[int, int, int, int]] = []  # cells [i0, i1) x [j0, j1)
+    open_runs: dict[tuple[int, int], int] = {}
+    for j in range(h + 1):
+        runs = set()
+        if j < h:
+            starts, ends = np.flatnonzero(edge[j] == 1), np.flatnonzero(edge[j] == -1)
+            runs = set(zip(starts.tolist(), ends.tolist(), strict=True))
+        for run in [r for r in open_runs if r not in runs]:
+            boxes.append((*run, open_runs.pop(run), j))
+        for run in runs - open_runs.keys():
+            open_runs[run] = j
+    res = grid.resolution
+    c, s = math.cos(grid.yaw), math.sin(grid.yaw)
+    rot = np.array([[c, -s], [s, c]])
+    out = []
+    for i0, i1, j0, j1 in boxes:
+        corners = np.array([[i0, j0], [i1, j0], [i1, j1], [i0, j1]], dtype=float) * res
+        out.append(grid.origin + corners @ rot.T)
+    grid._rvo2_rectangles = out  # type: ignore[attr-defined]
+    return out
 
 
 def outline_for_rvo2(at: FloatArray, outline: FloatArray, closed: bool, m: float
