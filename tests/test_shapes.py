@@ -254,10 +254,7 @@ def test_min_swept_gap_equals_the_full_minimum(seed, kind) -> None:
     disp = np.diff(rel, axis=0)
     full, _ = shape.swept_gap(rel[:-1], disp, 0.1)
     got = min_swept_gap(shape, rel[:-1], disp, 0.1, rho[:-1], rho[1:], below)
-    if kind == "polygon":
-        assert got == min(below, float(full.min()))
-    else:  # the map's sampled sweep spaces its samples by the batch's longest step
-        assert got == pytest.approx(min(below, float(full.min())), abs=0.02 * 0.2)
+    assert got == min(below, float(full.min()))
 
 
 @pytest.mark.parametrize(("v", "closed", "perimeter"), [
@@ -284,3 +281,42 @@ def test_influence_outline_lies_on_rho0_and_closes(v, closed, perimeter) -> None
     if perimeter is not None:
         length = np.hypot(*(seg[:, 1] - seg[:, 0]).T).sum()
         assert perimeter * (1 - 3e-3) < length <= perimeter + 1e-9
+
+
+@pytest.mark.parametrize(("yaw", "scale"), [(0.0, None), (0.7, 0.1)])
+def test_map_swept_gap_is_the_exact_minimum_along_the_step(yaw, scale) -> None:
+    """The map's swept gap is the minimum of the bilinear field along the step (one
+    quadratic between the cell-centre lines crossed): never above any of 20001 samples of
+    the path, attained where it says, and below their minimum by no more than the field can
+    dip between two samples; first contact is where the samples first touch, ρ = 0 there."""
+    occ = np.zeros((40, 50), dtype=np.int8)
+    occ[10:20, 15:30] = 100
+    occ[30:, 40] = -1
+    grid = gg.Grid.from_cells(occ, 0.2, (0.3, -0.4), yaw)
+    f = 1.0
+    if scale is not None:
+        grid, f = grid.scaled(np.array([scale])).take_episodes(0), scale
+    rng = np.random.default_rng(7)
+    rel = rng.uniform(-2, 12, (150, 1, 2)) * f
+    disp = rng.normal(0, 0.6, (150, 1, 2)) * f
+    gap, frac = grid.swept_gap(rel, disp, 0.05 * f)
+    s = np.linspace(0, 1, 20001)
+    rho, _ = grid._at(rel[None] + s[:, None, None, None] * disp[None], 0.05 * f)
+    dense = rho.min(axis=0)
+    assert np.all(gap <= dense + 1e-15)
+    # between samples 1/20000 of a step (≤ 0.2 cells) apart the field dips < 1e-4 cells
+    assert np.all(dense - gap < 1e-4 * 0.2 * f)
+    at, _ = grid._at(rel + frac[..., None] * disp, 0.05 * f)
+    np.testing.assert_allclose(at, gap, rtol=0, atol=1e-12)
+    when = grid.first_contact(rel, disp, 0.05 * f)
+    r_when, _ = grid._at(rel + when[..., None] * disp, 0.05 * f)
+    touched = rho <= 0.0
+    for q in range(len(rel)):
+        if touched[0, q, 0]:
+            assert when[q, 0] == 0.0
+        elif touched[:, q, 0].any():
+            first = s[np.argmax(touched[:, q, 0])]
+            assert first - 1 / 20000 - 1e-12 <= when[q, 0] <= first + 1e-12
+            assert -1e-9 <= r_when[q, 0] <= 0.0
+        elif gap[q, 0] > 0.0:
+            assert when[q, 0] == 1.0

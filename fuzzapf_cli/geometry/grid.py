@@ -137,10 +137,6 @@ def point_distance(x: float, y: float, sdf: FloatArray, origin: tuple[float, flo
     return rho, gx, gy
 
 
-#: swept checks sample the path at most this fraction of a cell apart
-SWEEP_SPACING = 0.25
-
-
 @register_shape("map")
 class Grid(Shape):
     """An occupancy-grid map as one obstacle whose reference point is the world origin: ρ
@@ -230,34 +226,111 @@ class Grid(Shape):
         _, n_hat = self._at(rel, 0.0)
         return -n_hat
 
-    def _samples(self, disp: FloatArray) -> int:
-        cell = self.resolution * (1.0 if self.scale is None else float(np.min(self.scale)))
-        longest = float(np.hypot(disp[..., 0], disp[..., 1]).max()) if disp.size else 0.0
-        return max(2, int(np.ceil(longest / (SWEEP_SPACING * cell))) + 1)
+    def _breaks(self, rel: FloatArray, disp: FloatArray) -> FloatArray:
+        """The fractions s (m, ...) of the step, sorted from 0 to 1, at which the path
+        rel + s·disp crosses a row or column of the field's cell centres (or its clamped
+        rim): between two of them ρ is one quadratic in s (bilinear in one cell, or linear
+        beyond the rim)."""
+        sc = self.scale
+        f = 1.0 if sc is None else sc if np.ndim(sc) == 0 else sc[..., None, None]
+        p0, d = rel / f - self.origin, disp / f
+        if self._cs is not None:
+            c, s = self._cs
+            p0 = np.stack([c * p0[..., 0] + s * p0[..., 1], -s * p0[..., 0] + c * p0[..., 1]],
+                          axis=-1)
+            d = np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]],
+                         axis=-1)
+        h, w = self.sdf.shape
+        cuts = [np.zeros((1, *rel.shape[:-1])), np.ones((1, *rel.shape[:-1]))]
+        for axis, size in ((0, w), (1, h)):
+            u0 = p0[..., axis] / self.resolution - 0.5
+            du = d[..., axis] / self.resolution
+            lo, hi = np.minimum(u0, u0 + du), np.maximum(u0, u0 + du)
+            first = np.maximum(np.floor(lo) + 1.0, 0.0)  # the integers strictly inside
+            last = np.minimum(np.ceil(hi) - 1.0, size - 1.0)
+            count = int(np.max(last - first + 1.0, initial=0.0)) if np.isfinite(
+                last - first).all() else 0
+            if count <= 0:
+                continue
+            k = first[None] + np.arange(count).reshape((-1,) + (1,) * first.ndim)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                at = (k - u0[None]) / du[None]
+            cuts.append(np.where((k <= last[None]) & (du[None] != 0.0), at, 1.0))
+        return np.sort(np.clip(np.concatenate(cuts), 0.0, 1.0), axis=0)
+
+    def _pieces(self, rel: FloatArray, disp: FloatArray, inflate: ArrayLike,
+                coefficients: bool = False) -> tuple[FloatArray, ...]:
+        """Per piece between breaks (m − 1, ...): its ends a, b, ρ there, and the smallest
+        ρ inside it with where (the quadratic's vertex, from ρ at a, the middle and b,
+        evaluated on the field; ρ at a where the minimum is at an end), and with
+        `coefficients` the quadratic's lin and curv (ρ = ρ_a + lin·t + curv·t², t in [0, 1]
+        across the piece)."""
+        s = self._breaks(rel, disp)
+        a, b = s[:-1], s[1:]
+
+        def at(t: FloatArray) -> FloatArray:
+            return self._at(rel[None] + t[..., None] * disp[None], inflate)[0]
+
+        m = len(s)
+        both = at(np.concatenate([s, 0.5 * (a + b)]))  # one lookup for ends and middles
+        ra, rb, rm = both[: m - 1], both[1:m], both[m:]
+        curv = 2.0 * (ra - 2.0 * rm + rb)  # ρ = ra + lin·t + curv·t², t in [0, 1]
+        lin = rb - ra - curv
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -lin / (2.0 * curv)
+        inner = (curv > 0.0) & (t > 0.0) & (t < 1.0)
+        sv = np.where(inner, a + np.where(inner, t, 0.0) * (b - a), a)
+        rv = np.where(inner, at(sv), ra)
+        return (a, b, ra, rb, sv, rv, lin, curv) if coefficients else (a, b, ra, rb, sv, rv)
 
     def swept_gap(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
-        """The smallest ρ at points ≤ a quarter cell apart along the step (the field is
-        bilinear, so between them ρ deviates by at most a few hundredths of a cell)."""
-        s = np.linspace(0.0, 1.0, self._samples(disp))
-        path = rel[None] + s[(...,) + (None,) * rel.ndim] * disp[None]
-        rho, _ = self._at(path, inflate)
-        j = np.argmin(rho, axis=0)
-        return np.take_along_axis(rho, j[None], axis=0)[0], s[j]
+        """The smallest ρ along the step and where: exact (to rounding) for the bilinear
+        field, which is one quadratic in s between the cell-centre lines the path crosses
+        (its minimum at a piece's end or vertex)."""
+        a, b, ra, rb, sv, rv = self._pieces(rel, disp, inflate)
+        cand = np.concatenate([ra, rv, rb[-1:]])
+        where = np.concatenate([a, sv, b[-1:]])
+        j = np.argmin(cand, axis=0)
+        return (np.take_along_axis(cand, j[None], axis=0)[0],
+                np.take_along_axis(where, j[None], axis=0)[0])
 
     def first_contact(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
-        """The first sample with ρ ≤ 0, refined by bisection against the one before."""
-        s = np.linspace(0.0, 1.0, self._samples(disp))
-        path = rel[None] + s[(...,) + (None,) * rel.ndim] * disp[None]
-        rho, _ = self._at(path, inflate)
-        hit = rho <= 0.0
-        first = np.where(hit.any(axis=0), np.argmax(hit, axis=0), len(s) - 1)
-        hi = s[first]
-        lo = s[np.maximum(first - 1, 0)]
+        """The first fraction of the step with ρ ≤ 0: in the first piece (`swept_gap`) that
+        reaches 0, ρ falls monotonically from its start to its vertex or end, so it crosses
+        0 once there: the quadratic's root, bracketed on the field within 1e-7 of the piece
+        and bisected (the whole piece where that bracket fails); 0 if touching at the
+        start, 1 if never."""
+        a, b, ra, rb, sv, rv, lin, curv = self._pieces(rel, disp, inflate, coefficients=True)
+        hit = (rv <= 0.0) | (rb <= 0.0)
+        first = np.argmax(hit, axis=0)[None]
+
+        def pick(x: FloatArray) -> FloatArray:
+            return np.take_along_axis(x, first, axis=0)[0]
+
+        a0, span, r0, c1, c2 = pick(a), pick(b) - pick(a), pick(ra), pick(lin), pick(curv)
+        end = np.where(pick(rv) <= 0.0, pick(sv), pick(b))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            # the smaller root of r0 + c1·t + c2·t² in [0, t_end] (stable form)
+            root = np.sqrt(np.maximum(c1 * c1 - 4.0 * c2 * r0, 0.0))
+            q = -0.5 * (c1 + np.copysign(root, c1))
+            t_end = (end - a0) / span
+            cands = np.stack([q / c2, r0 / q, -r0 / c1])
+            cands = np.where((cands >= 0.0) & (cands <= t_end) & np.isfinite(cands), cands,
+                             np.inf)
+            guess = a0 + np.min(cands, axis=0) * span
+        near = np.isfinite(guess)
+        width = 1e-7 * span + 1e-300
+        lo = np.where(near, np.maximum(guess - width, a0), a0)
+        hi = np.where(near, np.minimum(guess + width, end), end)
+        r, _ = self._at(rel[None] + np.stack([lo, hi])[..., None] * disp[None], inflate)
+        bracketed = (r[0] > 0.0) & (r[1] <= 0.0)
+        lo, hi = np.where(bracketed, lo, a0), np.where(bracketed, hi, end)
         for _ in range(30):
             mid = 0.5 * (lo + hi)
             r, _ = self._at(rel + mid[..., None] * disp, inflate)
             lo, hi = np.where(r > 0.0, mid, lo), np.where(r > 0.0, hi, mid)
-        return np.where(first == 0, 0.0, hi)
+        touching = ra[0] <= 0.0
+        return np.where(touching, 0.0, np.where(hit.any(axis=0), hi, 1.0))
 
     def reach(self) -> FloatArray:
         h, w = self.sdf.shape
