@@ -4,6 +4,7 @@ visible; the field's colour bar sits beside its axes."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -212,3 +213,28 @@ def test_obstacle_names_sit_next_to_their_bodies(scene: tuple[str, list[PlotRun]
         assert np.hypot(dx, dy) <= 14 * px_per_pt, (name, label, dx, dy)
         seen += 1
     assert seen or len(scn.obstacles) < 2, name
+
+
+@pytest.mark.parametrize("name", ["fig6_moving", "room_furniture", "accelerating_crossing"])
+def test_the_gif_legend_keeps_off_the_whole_paths(name: str, tmp_path: Path,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    from fuzzapf_cli.plot import animate_runs
+    from fuzzapf_cli.plot import gif as plot_gif
+
+    seen: dict[str, Any] = {}
+    real = plot_gif._write_gif
+
+    def spy(fig, *args, **kwargs):  # type: ignore[no-untyped-def]
+        seen["fig"] = fig
+        return real(fig, *args, **kwargs)
+
+    monkeypatch.setattr(plot_gif, "_write_gif", spy)
+    run = PlotRun.from_run(simulate(load_scenario(resolve_scenario(name)), "fuzzy"))
+    animate_runs([run], tmp_path / "a.gif", stride=200)
+    fig = seen["fig"]
+    ax = fig.axes[0]
+    box = _box(ax.get_legend().get_window_extent(fig.canvas.get_renderer()))
+    pts = ax.transData.transform(run.record.robot)
+    pts = pts[_inside(pts, _box(ax.bbox))]
+    hidden = int(_inside(pts, box).sum())
+    assert hidden <= MAX_COVERED * len(pts), f"{name}: the legend hides {hidden} points"

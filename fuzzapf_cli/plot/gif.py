@@ -17,6 +17,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
 
 from ..io_safety import atomic_path
 from .canvas import new_figure, require_mpl
+from .declutter import place_legends, planned_legend
 from .layout import (
     body_reach,
     check_same_world,
@@ -137,12 +138,24 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
     if single:
         handles += [Line2D([], [], color=col, lw=2, label=f"{lab} (arrow)")
                     for (_, lab, _, _), col in zip(FORCE_SERIES, arrow_cols, strict=True)]
-    ax.legend(handles=handles, loc="upper left", fontsize=6.5, framealpha=0.85)
+    # the legend where the whole paths (what the trails become) and the bodies are not;
+    # below the axes when every corner has some
+    planned_legend(ax, ("upper left", "upper right", "lower left"),  # lower right: t =
+                   outside={"loc": "upper center", "bbox_to_anchor": (0.5, 0.0), "ncol": 2,
+                            "borderaxespad": 30 / 6.5},
+                   handles=handles, fontsize=6.5, framealpha=0.85)
     stamp = ax.text(0.98, 0.02, "", transform=ax.transAxes, ha="right", va="bottom",
                     fontsize=8, family="monospace",  # readable over a map's walls too
                     bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
     ax.set_title(f"{longest.name} — {' vs '.join(dict.fromkeys(r.planner for r in runs))}",
                  fontsize=9)
+
+    for run, trail, _, _ in robots:
+        trail.set_data(run.record.robot[:, 0], run.record.robot[:, 1])
+    fig.draw_without_rendering()
+    place_legends(fig)
+    for _, trail, _, _ in robots:
+        trail.set_data([], [])
 
     n = len(rec)
     frames = list(range(0, n, stride))
