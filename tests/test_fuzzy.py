@@ -553,3 +553,30 @@ def test_table_settings_are_located(block: str, message: str) -> None:
     with pytest.raises(ScenarioError) as info:
         parse_scenario(text, "s.yaml")
     assert message in str(info.value)
+
+
+@pytest.mark.parametrize("evaluation", ["exact", "table"])
+def test_fuzzy_planner_in_lockstep_is_its_own_runs_bit_for_bit(evaluation: str) -> None:
+    """Episodes of one structure advanced together (their obstacles evaluated in one call per
+    controller and step) give each episode exactly its own run: record and metrics equal to
+    the last bit (the controllers, and their tables, are batch-invariant)."""
+    from fuzzapf_cli.engine import simulate, simulate_lockstep
+    from fuzzapf_cli.randomized import PAPER_KINDS, random_scenario
+
+    cfg = FuzzyConfig.model_validate({"evaluation": evaluation})
+    by_count: dict[int, list[Any]] = {}
+    for i, kind in enumerate(PAPER_KINDS * 3):
+        scn = random_scenario(kind, 100 + i)
+        scn = scn.model_copy(update={"planner": scn.planner.model_copy(update={"fuzzy": cfg})})
+        by_count.setdefault((len(scn.obstacles), scn.sim.dt), []).append(scn)
+    groups = [g for g in by_count.values() if len(g) > 1]
+    assert sum(len(g) for g in groups) >= 8
+    steps = set()
+    for scenarios in groups:
+        for scn, run in zip(scenarios, simulate_lockstep(scenarios, "fuzzy"), strict=True):
+            alone = simulate(scn, "fuzzy")
+            assert json.dumps(run.metrics.to_dict()) == json.dumps(alone.metrics.to_dict())
+            for name, want in alone.record.arrays().items():
+                assert np.array_equal(getattr(run.record, name), want, equal_nan=True), name
+            steps.add(run.metrics.steps)
+    assert len(steps) > 4  # episodes ended at different steps, the others went on
