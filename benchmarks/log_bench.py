@@ -1,7 +1,7 @@
 """Cost of logging, against baselines measured in the same run.
 
     python benchmarks/log_bench.py [SCENARIO] [--planner NAME] [--repeats N]
-                                   [--long-repeats M | --no-long]
+                                   [--long-repeats M | --no-long] [--base REF]
 
 For SCENARIO (default fig6_moving, with its own planner) and for a 20,000-step scenario with
 two obstacles acting throughout (a robot chasing a slightly slower goal between two
@@ -13,6 +13,11 @@ escorts), it prints:
   back from our log, with the same writer options: chunk size, zstd, indexes). That is the
   floor of any writer of this layout in Python. Goal: <= 1.3x.
 
+`--base REF` also writes the same run with the log writer of the package as it is at git
+revision REF (imported beside this one as `fuzzapf_cli_base`, as `engine_bench.py --base`
+does), interleaved with ours and the library's, and prints both ratios (`base -> now`) and
+whether the two logs have the same bytes.
+
 Figures are CPU times of this process (`time.process_time`: on a shared machine wall time
 would count other processes' work), medians over the repeats, interleaved so a busy machine
 slows all sides alike, after one warm-up run (imports, caches). Exit status 1 when a ratio
@@ -22,6 +27,7 @@ is above its goal.
 from __future__ import annotations
 
 import argparse
+import importlib
 import statistics
 import sys
 import tempfile
@@ -99,8 +105,8 @@ def _timed(fn: Any, *args: Any) -> tuple[float, Any]:
 
 
 def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
-          steps: int | None = None) -> bool:
-    ours_path, lib_path = tmp / "ours.mcap", tmp / "library.mcap"
+          steps: int | None = None, base: Any = None) -> bool:
+    ours_path, lib_path, base_path = tmp / "ours.mcap", tmp / "library.mcap", tmp / "base.mcap"
     run: Run = simulate(scn, planner)
     if steps is not None and len(run.record) != steps + 1:
         raise SystemExit(f"{scn.name} ran {len(run.record) - 1} steps, not {steps} "
@@ -112,9 +118,13 @@ def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
     write_log(run, ours_path)  # warm-up
     recorded = Recorded(ours_path)
     recorded.write(lib_path)
-    sim_s, log_s, lib_s = [], [], []
+    if base is not None:
+        base.log.write_log(run, base_path)  # warm-up
+    sim_s, log_s, lib_s, base_s = [], [], [], []
     for _ in range(repeats):
         t_sim, run = _timed(simulate, scn, planner)
+        if base is not None:
+            base_s.append(_timed(base.log.write_log, run, base_path)[0])
         t_log, _ = _timed(write_log, run, ours_path)
         t_lib, _ = _timed(recorded.write, lib_path)
         sim_s.append(t_sim)
@@ -131,6 +141,12 @@ def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
     print(f"  mcap library alone       {lib * 1e3:9.1f} ms   ({lib / msgs * 1e6:.1f} µs/message)")
     print(f"  (simulate + log) / sim   {run_ratio:9.2f} x    (goal <= {GOAL_RUN} x)")
     print(f"  ours / library           {lib_ratio:9.2f} x    (goal <= {GOAL_LIBRARY} x)")
+    if base is not None:
+        old = statistics.median(base_s)
+        same = base_path.read_bytes() == ours_path.read_bytes()
+        print(f"  write log (base)         {old * 1e3:9.1f} ms   ours / library: base "
+              f"{old / lib:.2f} x -> now {lib_ratio:.2f} x; log bytes "
+              f"{'identical' if same else 'DIFFER'}")
     print(f"  log size                 {ours_path.stat().st_size / 1024:9.1f} KiB "
           f"(library's: {lib_path.stat().st_size / 1024:.1f} KiB)")
     return run_ratio <= GOAL_RUN and lib_ratio <= GOAL_LIBRARY
@@ -143,17 +159,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--long-repeats", type=int, default=3)
     ap.add_argument("--no-long", action="store_true", help="skip the 20,000-step scenario")
+    ap.add_argument("--base", metavar="REF", help="also write the logs with the package at REF")
     args = ap.parse_args(argv)
 
     scn = load_scenario(resolve_scenario(args.scenario))
     ok = True
-    with tempfile.TemporaryDirectory() as tmp:
-        ok &= bench(scn, args.planner or scn.planner.kind, args.repeats, Path(tmp))
+    with tempfile.TemporaryDirectory() as tmp, tempfile.TemporaryDirectory() as src:
+        base = None
+        if args.base:
+            from engine_bench import base_package
+
+            base = base_package(args.base, src)
+            base.log = importlib.import_module("fuzzapf_cli_base.log")
+        ok &= bench(scn, args.planner or scn.planner.kind, args.repeats, Path(tmp), base=base)
         if not args.no_long:
             print()
             long = parse_scenario(LONG, "log_bench_long")
             ok &= bench(long, long.planner.kind, args.long_repeats, Path(tmp),
-                        steps=long.sim.max_steps)
+                        steps=long.sim.max_steps, base=base)
     return 0 if ok else 1
 
 
