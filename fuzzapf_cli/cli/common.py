@@ -234,3 +234,16 @@ def plot_errors() -> Iterator[None]:
     except OSError as exc:
         raise UserError(f"cannot write {exc.filename or 'the output'}: "
                         f"{exc.strerror or exc}") from None
+
+
+def write_schema(schema: dict[str, Any], output: str | None) -> None:
+    """A JSON Schema (`schema`, `sweep schema`) on stdout, or atomically to `output`."""
+    from ..io_safety import write_atomic
+
+    text = json.dumps(schema, indent=2) + "\n"
+    if output is None:
+        sys.stdout.write(text)
+        return
+    with user_errors():
+        write_atomic(output_file(output), text)
+    err.print(f"wrote {output}", markup=False)

@@ -64,6 +64,14 @@ def _from_file(path: str) -> Controller:
     return Controller(read_system(path))
 
 
+def _systems(file: str | None, scenario: str | None) -> dict[str, Controller]:
+    """The systems `show` and `surface` draw: FILE's, else the (scenario's) paper controllers."""
+    if file is None:
+        return _controllers(scenario)
+    name, ctl = _target(file, scenario)
+    return {name: ctl}
+
+
 def _target(target: str, scenario: str | None) -> tuple[str, Controller]:
     """(display name, controller) for `eta`, `k_v_rep` or a file."""
     if not _is_file(target):
@@ -111,11 +119,7 @@ def fuzzy_show(
     from ..report import fuzzy_report
 
     with user_errors():
-        if file is None:
-            ctl = _controllers(scenario)
-        else:
-            name, c = _target(file, scenario)
-            ctl = {name: c}
+        ctl = _systems(file, scenario)
     if as_json:
         print_json(next(iter(ctl.values())).to_dict() if file is not None
                    else {key: c.to_dict() for key, c in ctl.items()})
@@ -265,11 +269,7 @@ def fuzzy_surface(
         from ..plot import plot_fuzzy_surfaces
 
         target = output_file(out_file)
-        if file is None:
-            ctl = _controllers(scenario)
-        else:
-            name, c = _target(file, scenario)
-            ctl = {name: c}
+        ctl = _systems(file, scenario)
         fixed = _pairs(inputs)
         known = {n for c in ctl.values() for n in c.input_names}
         unknown = sorted(set(fixed) - known)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from typing import TYPE_CHECKING, Annotated
 
@@ -24,6 +23,7 @@ from .common import (
     output_file,
     print_json,
     user_errors,
+    write_schema,
 )
 
 
@@ -85,13 +85,7 @@ def schema(
     """
     from ..scenario import Scenario
 
-    text = json.dumps(Scenario.model_json_schema(), indent=2) + "\n"
-    if output is not None:
-        with user_errors():
-            write_atomic(output_file(output), text)
-        err.print(f"wrote {output}", markup=False)
-    else:
-        sys.stdout.write(text)
+    write_schema(Scenario.model_json_schema(), output)
 
 
 @command

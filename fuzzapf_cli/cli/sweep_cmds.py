@@ -23,6 +23,7 @@ from .common import (
     plot_errors,
     print_json,
     user_errors,
+    write_schema,
 )
 
 
@@ -278,14 +279,6 @@ def sweep_schema(
                                                "of stdout (missing folders are created).")]
     = None,
 ) -> None:
-    import json
-
     from ..sweep import SweepSpec
 
-    text = json.dumps(SweepSpec.model_json_schema(), indent=2) + "\n"
-    if output is None:
-        out.file.write(text)
-        return
-    with user_errors():
-        target = output_file(output)
-        write_atomic(target, text)
+    write_schema(SweepSpec.model_json_schema(), output)
