@@ -175,11 +175,15 @@ class _Schedule:
             self.next += 1
         return out
 
-    def fastest(self, episode: int, base: FloatArray) -> float:
-        """The largest speed any obstacle of `episode` ever has (scenario units/s)."""
-        speeds = [math.hypot(*v) for (ep, _), v in zip(self.who, self.vel, strict=True)
-                  if ep == episode]
-        return max([*speeds, float(np.hypot(base[:, 0], base[:, 1]).max(initial=0.0))])
+    def fastest(self, base: FloatArray) -> FloatArray:
+        """The largest speed any obstacle of each episode ever has (E,), scenario units/s;
+        `base` (E, k, 2) the velocities before any change."""
+        top = np.hypot(base[..., 0], base[..., 1]).max(axis=-1, initial=0.0)
+        if self.who:
+            vel = np.array(self.vel, dtype=float).reshape(-1, 2)
+            np.maximum.at(top, np.array([ep for ep, _ in self.who]),
+                          np.hypot(vel[:, 0], vel[:, 1]))
+        return top
 
 
 @dataclass
@@ -332,10 +336,13 @@ def _motion(eps: Episodes, e: int | None = None) -> Motion:
                   None if accel is None else float(accel[i]), float(eps.m[i]))
 
 
-def _setup(scenarios: Sequence[Scenario], predicts: bool = True) -> tuple[Episodes, State]:
+def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
+           bodies: list[geometry.Shape | None] | None = None) -> tuple[Episodes, State]:
     """The edge where scenarios come in: constants and initial state in force-law units.
     `predicts` False: the planner sees current velocities whatever the prediction horizon
-    (`Planner.predicts`)."""
+    (`Planner.predicts`). `bodies`, a list, gets every episode's obstacles as one shape over
+    E·k bodies in scenario units (None where their kind cannot be combined so: a map per
+    episode)."""
     first = scenarios[0]
     dt, k = first.sim.dt, len(first.obstacles)
     with_accel = {s.robot.max_accel is not None for s in scenarios}
@@ -362,7 +369,7 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True) -> tuple[Episod
         [s.robot.kinematics for s in scenarios], m, speed, cap, accel, v,
         np.arctan2(to_goal[:, 1], to_goal[:, 0]), np.full(n, STUCK_WINDOW_S)))
     v, v_max, window_s = drive.v0, drive.v_max, drive.window_s
-    obs_max = np.array([schedule.fastest(e, base_vel[e]) for e in range(n)]) * m
+    obs_max = schedule.fastest(base_vel) * m
     accel_, goal_max = _accel(scenarios, m, dt, predicts)
     if accel_ is not None:  # accelerating bodies: as fast as they can get within max_steps
         obs_max = obs_max + accel_[1]
@@ -370,6 +377,11 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True) -> tuple[Episod
     window = np.maximum(1, np.ceil(np.minimum(window_s / dt, max_steps + 1))).astype(np.int64)
     shapes = [geometry.stack([o.shape() for o in s.obstacles]) for s in scenarios]
     shape = shapes[0] if n == 1 else geometry.stack_episodes(shapes)
+    if bodies is not None:  # every episode's bodies in scenario units, one shape (`_Tally`)
+        try:
+            bodies.append(geometry.stack(shapes))
+        except (NotImplementedError, ValueError, IndexError, TypeError):
+            bodies.append(None)
     eps = Episodes(
         scenarios=list(scenarios), m=m, dt=dt, max_steps=max_steps, speed=speed, drive=drive,
         tol=np.array([s.goal.tolerance for s in scenarios]) * m, v_goal=v_goal,
@@ -489,20 +501,17 @@ def kinematics(eps: Episodes, s: State, v: FloatArray, goal_moves: bool) -> None
 Before = tuple[int, FloatArray, FloatArray, FloatArray, FloatArray]  # step, x, goal, obs, step
 
 
-def swept_obstacles(eps: Episodes, before: Before, v: FloatArray,
-                    gap: FloatArray | None = None) -> dict[int, tuple[int, float]]:
+def swept_obstacles(eps: Episodes, before: Before, v: FloatArray
+                    ) -> dict[int, tuple[int, float]]:
     """Phase 4a: contacts between two samples that both samples miss — the bodies overlap
     during the step but are clear at both ends. `before`: (step, x, goal, obstacles, their
-    displacement) at the step's start; `gap` the step's swept gaps if already computed.
-    {episode row: (obstacle, time of contact)}."""
+    displacement) at the step's start. {episode row: (obstacle, time of contact)}."""
     dt = eps.dt
     step, x, _, obs, obs_step = before
     v = v.reshape(-1, 2)
     rel = x[:, None, :] - obs
     disp = (v * dt)[:, None, :] - obs_step
-    if gap is None:
-        gap, _ = eps.shape.swept_gap(rel, disp, eps.robot_radius)
-    gap = gap.reshape(rel.shape[:-1])
+    gap, _ = eps.shape.swept_gap(rel, disp, eps.robot_radius)
     if not (gap <= 0.0).any():
         return {}
     end, _ = eps.shape.clearance(rel + disp, eps.robot_radius)
@@ -997,14 +1006,15 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
     buffers (`keep_record`; with each episode's limits for the record, its steps and ending)
     or else the metrics tallied on the way (`_Tally`); `stream`: the record's rows go there
     as the buffers fill (`simulate(..., sink=)`, one episode)."""
-    eps, s = _setup(scenarios, planner.predicts)
+    bodies: list[geometry.Shape | None] = []
+    eps, s = _setup(scenarios, planner.predicts, None if keep_record else bodies)
     motions = [_motion(eps, e) for e in range(len(scenarios))] if keep_record else []
     commanded = planner.commands == "velocity"
     n, k = len(scenarios), s.obs.shape[1]
     max_steps = int(eps.max_steps.max())
     goal_moves = bool(eps.v_goal.any()) or (eps.accel is not None and bool(eps.accel.goal.any()))
     buf = _Buffers(n, k, min(max_steps + 1, 1024), max_steps + 1) if keep_record else None
-    tally = None if keep_record else _Tally(eps, s)
+    tally = None if keep_record else _Tally(eps, s, scenarios, bodies[0])
     if buf is not None and not goal_moves:
         buf.goal[0] = s.goal
     if stream is not None and buf is not None:  # `simulate` with a sink: one episode
@@ -1076,7 +1086,6 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
             det.take(keep, eps.window)
             if tally is not None:
                 tally.take(keep)
-                near = near[keep]  # type: ignore[index]
             total, rho = total[keep], rho[keep]
             f_mag = _norms(total)
             rmin = float(rho.min()) if k else math.inf
@@ -1088,16 +1097,14 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
         # phase 4 below is only possible where some gap is smaller than how far the bodies
         # move in a step; it needs the step's start, which phase 3 moves on
         sweep_obs, sweep_goal = bool(k) and rmin <= eps.obs_reach, step + 1 >= det.goal_next
-        gap = None
         if tally is not None and k:  # the closest approach along the step, where it counts
-            gap = tally.sweep(eps, s, v, near, sweep_obs)  # type: ignore[arg-type]
+            tally.before_step(eps, s, rho)
         before = ((step, s.x.copy(), s.goal.copy(), s.obs.copy(), s.obs_step)
                   if sweep_obs or sweep_goal else None)
         kinematics(eps, s, v, goal_moves)  # phase 3
         if tally is not None:
-            tally.moved(s)
-        swept = (swept_obstacles(eps, before, v, gap)  # type: ignore[arg-type]
-                 if sweep_obs else {})
+            tally.moved(eps, s)
+        swept = swept_obstacles(eps, before, v) if sweep_obs else {}  # type: ignore[arg-type]
         crossed = swept_goal(eps, before, v) if sweep_goal else {}  # type: ignore[arg-type]
         _apply_schedule(eps, s, live)
     return (buf if buf is not None else tally), steps_of, endings, goal_moves, motions  # type: ignore[return-value]
@@ -1119,68 +1126,79 @@ def _progress_so_far(eps: Episodes, s: State, det: _Detectors) -> None:
 
 class _Tally:
     """A sweep row's metrics accumulated as the episodes advance, one array entry per live
-    episode (`lockstep_metrics`): what `compute_metrics` reads from a record, step by step.
+    episode (`lockstep_metrics`): what `compute_metrics` reads from a record, step by step,
+    with the same operations on the same numbers (scenario units, as the record holds them).
 
-    Per row: the smallest sample clearance and |F_total|'s sum; per step: the path, its
-    heading changes, and the closest approach between the two samples (`Shape.swept_gap`),
-    evaluated only for the episodes where it can undercut the smallest clearance so far —
-    ρ is 1-Lipschitz in the robot's position and no gap closes by more than
-    `Episodes.closing_obs` in a step, so elsewhere it cannot. Lengths in force-law units
-    except the path (scenario units, as the record's positions)."""
+    Per row: the smallest sample clearance and Σ|F_total|; per step: the path, its heading
+    changes, and the closest approach between the two samples (`Shape.swept_gap`), evaluated
+    only for the (episode, obstacle) pairs where it can undercut the episode's smallest
+    clearance so far — ρ is 1-Lipschitz in the robot's position and no gap closes by more
+    than `Episodes.closing_obs` in a step, so elsewhere it cannot."""
 
-    def __init__(self, eps: Episodes, s: State) -> None:
-        n = len(eps.m)
-        self.clear = np.full(n, math.inf)  # smallest clearance so far (force-law units)
+    def __init__(self, eps: Episodes, s: State, scenarios: Sequence[Scenario],
+                 bodies: geometry.Shape | None) -> None:
+        n, k = s.obs.shape[:2]
+        self.k = k
+        self.clear = np.full(n, math.inf)  # smallest clearance so far
         self.force = np.zeros(n)  # Σ|F_total| over the rows
         self.path = np.zeros(n)
         self.turn = np.zeros(n)  # Σ heading changes
         self.osc = np.zeros(n, dtype=np.int64)
         self.heading = np.full(n, math.nan)  # the last moving segment's heading
-        self.m = eps.m[:, None]
-        self.xs = s.x / self.m  # the robot in scenario units at the last row
+        self.m = eps.m.copy()
+        self.xs = s.x / self.m[:, None]  # the robot in scenario units at the last row
+        self.episode = np.arange(n)  # original index of each live row
         self.out: dict[int, Metrics] = {}
+        radius = np.array([scn.robot.radius for scn in scenarios], dtype=float)
+        # one robot radius for all: the very float compute_metrics subtracts
+        self.radius: float | FloatArray = (float(radius[0]) if (radius == radius[0]).all()
+                                           else radius)
+        # every episode's obstacles as one shape over E·k bodies (scenario units), so the
+        # swept gap is evaluated for the candidate pairs only; None where a kind cannot be
+        # combined so (a map per episode): then per candidate episode
+        self.bodies = bodies if k else None
+        self.pending: tuple[IntArray, IntArray, FloatArray, FloatArray] | None = None
 
     def take(self, keep: NDArray[np.bool_]) -> None:
-        for name in ("clear", "force", "path", "turn", "osc", "heading", "m", "xs"):
+        for name in ("clear", "force", "path", "turn", "osc", "heading", "m", "xs",
+                     "episode"):
             setattr(self, name, getattr(self, name)[keep])
+        if not isinstance(self.radius, float):
+            self.radius = self.radius[keep]
 
     def row(self, rho: FloatArray, f_mag: FloatArray | float) -> FloatArray | None:
-        """Row i: its clearances (E, k) and |F_total|; returns each episode's smallest ρ."""
+        """Row i: its clearances (E, k) and |F_total|; returns each episode's smallest ρ
+        (force-law units)."""
         self.force += f_mag
-        if not rho.shape[-1]:
+        if not self.k:
             return None
         near = rho.reshape(len(self.clear), -1).min(axis=-1)
-        np.minimum(self.clear, near, out=self.clear)
+        # min(ρ)/m is min(ρ/m) bit for bit (division by m > 0 keeps the order)
+        np.minimum(self.clear, near / self.m, out=self.clear)
         return near
 
-    def sweep(self, eps: Episodes, s: State, v: FloatArray, near: FloatArray, every: bool
-              ) -> FloatArray | None:
-        """The swept gap (E, k) of the coming step (all episodes when `every`, for phase 4a
-        to reuse; else None) after folding it into the smallest clearance where it can
-        undercut it."""
-        rows = None if every else np.flatnonzero(near - eps.closing_obs < self.clear)
-        if rows is not None and not rows.size:
-            return None
-        if rows is not None and rows.size == len(near):
-            rows = None
-        x, obs, obs_step = s.x, s.obs, s.obs_step
-        vdt = v.reshape(-1, 2) * eps.dt
-        shape, radius = eps.shape, eps.robot_radius
-        if rows is not None:
-            x, obs, obs_step, vdt = x[rows], obs[rows], obs_step[rows], vdt[rows]
-            shape, radius = shape.take_episodes(rows), radius[rows]
-        rel = x[:, None, :] - obs
-        gap, _ = shape.swept_gap(rel, vdt[:, None, :] - obs_step, radius)
-        gap = gap.reshape(len(x), -1)
-        if rows is None:
-            np.minimum(self.clear, gap.min(axis=-1), out=self.clear)
-            return gap if every else None
-        self.clear[rows] = np.minimum(self.clear[rows], gap.min(axis=-1))
-        return None
+    def before_step(self, eps: Episodes, s: State, rho: FloatArray) -> None:
+        """Before phase 3: the pairs whose gap can undercut the smallest clearance within
+        the coming step, and their obstacles' start (scenario units)."""
+        rho = rho.reshape(len(self.clear), -1)
+        bound = self.clear * self.m
+        slack = eps.closing_obs + 1e-9 * (np.abs(bound) + eps.closing_obs)  # rounding
+        cand = rho - slack[:, None] < bound[:, None]
+        if not cand.any():
+            self.pending = None
+            return
+        if self.bodies is None:  # whole candidate episodes
+            rows = np.flatnonzero(cand.any(axis=-1))
+            self.pending = (rows, np.empty(0, dtype=np.int64), self.xs[rows],
+                            s.obs[rows] / self.m[rows, None, None])
+            return
+        rows, cols = np.nonzero(cand)
+        self.pending = (rows, cols, self.xs[rows], s.obs[rows, cols] / self.m[rows, None])
 
-    def moved(self, s: State) -> None:
-        """The robot's step from the last row to this one: path and heading changes."""
-        xs = s.x / self.m
+    def moved(self, eps: Episodes, s: State) -> None:
+        """After phase 3: the robot's step from the last row to this one — path, heading
+        changes — and the candidates' closest approach along it."""
+        xs = s.x / self.m[:, None]
         seg = xs - self.xs
         self.xs = xs
         length = np.hypot(seg[:, 0], seg[:, 1])
@@ -1194,31 +1212,55 @@ class _Tally:
             self.turn += np.where(turned, dh, 0.0)
             self.osc += turned & (dh > OSCILLATION_ANGLE)
         self.heading = np.where(moving, heading, self.heading)
+        if self.pending is not None:
+            self._swept(eps, s, xs)
+
+    def _swept(self, eps: Episodes, s: State, xs: FloatArray) -> None:
+        rows, cols, x0, o0 = self.pending  # type: ignore[misc]
+        self.pending = None
+        radius = self.radius if isinstance(self.radius, float) else self.radius[rows]
+        if self.bodies is None:  # candidate episodes with all their obstacles
+            o1 = s.obs[rows] / self.m[rows, None, None]
+            rel = x0[:, None, :] - o0
+            disp = (xs[rows] - x0)[:, None, :] - (o1 - o0)
+            shape = eps.shape.take_episodes(rows).scaled(1.0 / eps.m[rows])
+            gap, _ = shape.swept_gap(rel, disp, radius)
+            low = gap.reshape(len(rows), -1).min(axis=-1)
+            self.clear[rows] = np.minimum(self.clear[rows], low)
+            return
+        o1 = s.obs[rows, cols] / self.m[rows, None]
+        rel = x0 - o0
+        disp = (xs[rows] - x0) - (o1 - o0)
+        bodies = self.bodies.take(self.episode[rows] * self.k + cols)
+        if isinstance(radius, float):
+            gap, _ = bodies.swept_gap(rel[None], disp[None], radius)
+        else:  # robots of several sizes: the same gap, its radius subtracted here
+            gap, _ = bodies.swept_gap(rel[None], disp[None], 0.0)
+            gap = gap - radius
+        low = np.full(len(self.clear), math.inf)
+        np.minimum.at(low, rows, gap.reshape(-1))
+        np.minimum(self.clear, low, out=self.clear)
 
     def finish(self, eps: Episodes, s: State, live: IntArray, ended: dict[int, Ending],
                step: int) -> None:
         """The metrics of the episodes that end at this row (`compute_metrics`'s)."""
+        rows = np.fromiter(ended, dtype=np.int64, count=len(ended))
+        values = (s.x[rows], s.goal[rows], s.obs[rows], self.force[rows], self.path[rows],
+                  self.turn[rows], self.clear[rows] if self.k else 0.0)
+        if not all(np.isfinite(a).all() for a in values):
+            raise SimulationError("the state, the force or a metric became non-finite (the "
+                                  "scenario's gains or lengths overflow double precision); "
+                                  "use smaller values")
+        t = step * eps.dt
         for row, (outcome, reason, reached_at) in ended.items():
-            body = (s.x[row], s.goal[row], s.obs[row])
-            if not all(np.isfinite(a).all() for a in body) or not math.isfinite(
-                    self.force[row]):
-                raise SimulationError("the state or the force became non-finite (the "
-                                      "scenario's gains or lengths overflow double "
-                                      "precision); use smaller values")
-            clear = float(self.clear[row] / eps.m[row]) if s.obs.shape[1] else None
-            metrics = Metrics(
-                outcome=outcome, steps=step, sim_time=step * eps.dt,
-                path_length=float(self.path[row]), min_clearance=clear,
+            self.out[int(live[row])] = Metrics(
+                outcome=outcome, steps=step, sim_time=t, path_length=float(self.path[row]),
+                min_clearance=float(self.clear[row]) if self.k else None,
                 collisions=int(outcome == "collision"), oscillations=int(self.osc[row]),
-                time_to_goal=(reached_at if reached_at is not None else step * eps.dt)
+                time_to_goal=(reached_at if reached_at is not None else t)
                 if outcome == "reached" else None,
                 mean_force=float(self.force[row]) / (step + 1),
                 heading_smoothness=float(self.turn[row]), reason=reason)
-            for name, value in metrics.to_dict().items():
-                if isinstance(value, float) and not math.isfinite(value):
-                    raise SimulationError(f"the metric {name} overflows double precision "
-                                          f"({value}); use smaller lengths or speeds")
-            self.out[int(live[row])] = metrics
 
 
 def _norms(a: FloatArray) -> FloatArray | float:

@@ -43,7 +43,7 @@ base: fig4_goal_near_obstacle
 episodes: 8
 seed: 7
 planners: {json.dumps(PLANNERS)}
-batch: 3
+batch: 2
 random:
   obstacles: {{count: [3, 6], radius: [0.3, 1.0], speed: [0.0, 0.5],
               region: [[0, 0], [40, 40]], influence: [3, 6]}}
@@ -398,7 +398,7 @@ def test_export_reproduces_rows(cli: Callable[..., Any], write: Callable[..., Pa
     from fuzzapf_cli.sweep.run import Task, run_task
 
     for i, g, planner in picks:
-        row = run_task(plan, Task(planner, g, (i,)))[0]
+        row = run_task(plan, Task.one(planner, g, (i,)))[0]
         ep = tmp_path / f"ep{i}.yaml"
         res = cli("sweep", "export", p, "--episode", i, "--grid", g, "--planner", planner,
                   "-o", ep)

@@ -33,9 +33,16 @@ FLUSH_SHARE = 0.05  # ... and spend at most this share of the time on it (big ta
 
 @dataclass(frozen=True)
 class Task:
-    planner: str
-    grid: int
+    """A batch of episodes, drawn once, and the runs to make on them: (grid point, planner,
+    the episodes of the batch that run there) — every missing row of the batch."""
+
     episodes: tuple[int, ...]
+    runs: tuple[tuple[int, str, tuple[int, ...]], ...]
+
+    @classmethod
+    def one(cls, planner: str, grid: int, episodes: tuple[int, ...]) -> Task:
+        """Episodes run by one planner at one grid point."""
+        return cls(tuple(episodes), ((grid, planner, tuple(episodes)),))
 
 
 @dataclass
@@ -56,14 +63,19 @@ def all_keys(plan: Plan) -> list[tuple[int, int, str]]:
 
 
 def make_tasks(plan: Plan, todo: list[tuple[int, int, str]]) -> list[Task]:
-    """Group missing rows into tasks: per batch of episodes, per grid point, per planner."""
+    """Group missing rows into tasks, one per batch of episodes: a task draws its episodes
+    once for every grid point and planner (drawing costs about as much as a lockstep run)."""
     size = plan.spec.batch
-    groups: dict[tuple[int, int, str], list[int]] = {}
+    batches: dict[int, dict[tuple[int, str], list[int]]] = {}
     for i, g, p in todo:
-        groups.setdefault((i // size, g, p), []).append(i)
+        batches.setdefault(i // size, {}).setdefault((g, p), []).append(i)
     order = {p: j for j, p in enumerate(plan.spec.planners)}
-    return [Task(p, g, tuple(eps)) for (_, g, p), eps in
-            sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1], order[kv[0][2]]))]
+    tasks = []
+    for b in sorted(batches):
+        runs = sorted(batches[b].items(), key=lambda kv: (kv[0][0], order[kv[0][1]]))
+        episodes = sorted({i for _, eps in runs for i in eps})
+        tasks.append(Task(tuple(episodes), tuple((g, p, tuple(eps)) for (g, p), eps in runs)))
+    return tasks
 
 
 def episode_row(plan: Plan, ep: Any, g: int, planner: str, m: Any, wall: float,
@@ -111,20 +123,30 @@ def _alone(scn: Any, planner: Any) -> tuple[Any, str | None]:
 
 def run_task(plan: Plan, task: Task, logs: str = "none", log_dir: Path | None = None,
              lockstep: bool | None = None) -> list[dict[str, Any]]:
-    """The rows of one task, in episode order (runs in a worker).
+    """The rows of one task (runs in a worker): its episodes drawn once, then each run's rows
+    in episode order (`_run`)."""
+    drawn = {i: plan.episode(i) for i in task.episodes}
+    rows = []
+    for g, planner, episodes in task.runs:
+        rows += _run(plan, [drawn[i] for i in episodes], g, planner, logs, log_dir, lockstep)
+    return rows
+
+
+def _run(plan: Plan, eps: list[Any], grid: int, name: str, logs: str, log_dir: Path | None,
+         lockstep: bool | None) -> list[dict[str, Any]]:
+    """The rows of episodes `eps` at grid point `grid` with planner `name`.
 
     `lockstep` None (auto): lockstep when the planner is `batch_invariant`. With `lockstep` the
-    task's episodes that share their structure (dt, obstacle kinds, an
-    acceleration limit or not) advance together through `engine.lockstep_metrics`, whose
-    metrics equal `simulate`'s (tested); a row's `wall_s` is then its group's wall time divided by
-    the group's size. A group that fails (a SimulationError) is run episode by episode, so
-    only the episode at fault gets the `error` outcome. Logs are written from a per-episode
-    rerun, which has the full record."""
-    eps = [plan.episode(i) for i in task.episodes]
-    scns = [plan.scenario(ep, task.grid) for ep in eps]
+    episodes that share their structure (dt, obstacle kinds, an acceleration limit or not)
+    advance together through `engine.lockstep_metrics`, whose metrics equal `simulate`'s
+    (tested); a row's `wall_s` is then its group's wall time divided by the group's size. A
+    group that fails (a SimulationError) is run episode by episode, so only the episode at
+    fault gets the `error` outcome. Logs are written from a per-episode rerun, which has the
+    full record."""
+    scns = [plan.scenario(ep, grid) for ep in eps]
     results: list[tuple[Any, str | None, float]] = [(None, None, 0.0)] * len(eps)
     shared = "planner" not in plan.drawn_sections  # one planner (one set of gains) for all
-    planner = make_planner(scns[0].planner, task.planner) if scns else None
+    planner = make_planner(scns[0].planner, name) if scns else None
     if lockstep is None:  # auto: together only where that is exactly the per-episode run
         lockstep = bool(planner is not None and planner.batch_invariant)
     groups: dict[tuple[Any, ...], list[int]] = {}
@@ -134,7 +156,7 @@ def run_task(plan: Plan, task: Task, logs: str = "none", log_dir: Path | None = 
         warnings.simplefilter("ignore", RuntimeWarning)
         for idx in groups.values():
             if not shared:
-                planner = make_planner(scns[idx[0]].planner, task.planner)
+                planner = make_planner(scns[idx[0]].planner, name)
             t0 = time.perf_counter()
             if len(idx) > 1:
                 try:
@@ -152,14 +174,14 @@ def run_task(plan: Plan, task: Task, logs: str = "none", log_dir: Path | None = 
                 results[j] = (run, error, time.perf_counter() - t1)
     rows = []
     for ep, scn, (run, error, wall) in zip(eps, scns, results, strict=True):
-        rows.append(episode_row(plan, ep, task.grid, task.planner, run, wall, error))
+        rows.append(episode_row(plan, ep, grid, name, run, wall, error))
         failed = run is not None and run.outcome != "reached"
         if run is not None and log_dir is not None and (logs == "all" or
                                                          (logs == "failures" and failed)):
             from ..log import write_run
 
-            full = simulate(scn, make_planner(scn.planner, task.planner))
-            path = log_path(log_dir, plan, ep.index, task.grid, task.planner)
+            full = simulate(scn, make_planner(scn.planner, name))
+            path = log_path(log_dir, plan, ep.index, grid, name)
             path.parent.mkdir(parents=True, exist_ok=True)
             write_run(full, path)
     return rows

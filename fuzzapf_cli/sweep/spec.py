@@ -143,8 +143,8 @@ class SweepSpec(_Model):
         description="Cartesian product over scenario keys (e.g. planner.xi: [50, 100]); every "
         "world runs at every grid point.")
     batch: Annotated[Int, Field(gt=0, le=100_000)] = Field(
-        200, description="Episodes per task (one task = one planner at one grid point; its "
-        "episodes of equal structure advance in lockstep).")
+        200, description="Episodes per task (a task draws its episodes once and runs every "
+        "grid point and planner on them; episodes of equal structure advance in lockstep).")
     redraw_limit: Annotated[Int, Field(gt=0)] = Field(
         1000, description="Draws per episode before the sweep gives up on a valid world.")
 
