@@ -3,8 +3,11 @@
 - batched floor: a bare numpy loop of the traditional force sum and a position update for
   E episodes × K obstacles at once (no records, no detectors); the lockstep engine's
   episode-steps/s against it, traditional and fuzzy, with every obstacle acting;
-- local parallelism: the same sweep with 2 workers against 1;
-- Dask: a 2-worker LocalCluster against 1 local worker (needs the `dask` extra);
+- local parallelism: the same sweep with 2 workers against 1, interleaved, best of --reps
+  after a warm-up, and the CPU seconds each spent (parent and workers): on a machine others
+  load, the wall ratio shows the cores we got, the CPU ratio what parallelism itself costs;
+- Dask: a started 2-worker LocalCluster against 1 local worker (in the same interleaving),
+  and once `--scheduler local` with the cluster's start-up (needs the `dask` extra);
 - end to end: N random 10-obstacle worlds × {traditional, fuzzy}: wall time, episode-steps.
 
 Goals (issue 13): lockstep traditional >= 0.5x the floor, fuzzy >= 0.25x, at 1000 episodes x
@@ -12,11 +15,13 @@ Goals (issue 13): lockstep traditional >= 0.5x the floor, fuzzy >= 0.25x, at 100
 in under 20 s on a 2-core machine.
 
     python benchmarks/sweep_bench.py [--episodes 1000] [--worlds 10000] [--skip-dask]
+        [--reps 3] [--only lockstep|parallel|e2e]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import textwrap
 import time
@@ -97,64 +102,113 @@ random:
 """
 
 
-def sweep_rate(plan: Plan, out: Path, **kw: object) -> tuple[float, int, float]:
+def sweep_rate(plan: Plan, out: Path, **kw: object) -> tuple[float, int, float, float]:
+    """(rows/s, episode-steps, wall s, CPU s of this process and its finished children)."""
+    c0 = os.times()
     t0 = time.perf_counter()
     res = run_sweep(plan, out, **kw)  # type: ignore[arg-type]
     wall = time.perf_counter() - t0
+    c1 = os.times()
+    cpu = sum(c1[:4]) - sum(c0[:4])
     steps = summarize(res.rows)["episode_steps"]
-    return len(res.rows) / wall, steps, wall
+    return len(res.rows) / wall, steps, wall, cpu
+
+
+def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
+    """1 worker, 2 workers and a started 2-worker Dask LocalCluster, interleaved, best of
+    `reps` each, after a warm-up run (first calls: imports, controllers)."""
+    sweep_rate(plan, d / "warm.csv", workers=1)
+    cluster = None
+    if dask:
+        from distributed import LocalCluster
+
+        from fuzzapf_cli.sweep.run import ONE_THREAD
+
+        t0 = time.perf_counter()
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                               dashboard_address=None, host="127.0.0.1", env=ONE_THREAD)
+        start = time.perf_counter() - t0
+        sweep_rate(plan, d / "dwarm.csv", workers=2, scheduler=cluster.scheduler_address)
+    best: dict[str, tuple[float, float]] = {}
+    try:
+        for _ in range(reps):
+            runs = [("1 worker", {"workers": 1}), ("2 workers", {"workers": 2})]
+            if cluster is not None:
+                runs.append(("dask", {"workers": 2, "scheduler": cluster.scheduler_address}))
+            for label, kw in runs:
+                rate, _, _, cpu = sweep_rate(plan, d / "p.csv", **kw)
+                if rate > best.get(label, (0.0, 0.0))[0]:
+                    best[label] = (rate, cpu)
+    finally:
+        if cluster is not None:
+            cluster.close()
+    one, cpu1 = best["1 worker"]
+    two, cpu2 = best["2 workers"]
+    print(f"local: 1 worker {one:,.1f} runs/s, 2 workers {two:,.1f} runs/s = {two / one:.2f}x "
+          f"(goal >= 1.8x; best of {reps}); CPU s 1 worker {cpu1:.2f}, 2 workers (parent + "
+          f"workers) {cpu2:.2f}: parallel overhead {cpu2 / cpu1 - 1:+.0%}")
+    if cluster is not None:
+        dk, _ = best["dask"]
+        print(f"dask LocalCluster, 2 workers, started: {dk:,.1f} runs/s = {dk / one:.2f}x one "
+              f"local worker (goal >= 1.5x; best of {reps}); the cluster's start-up: "
+              f"{start:.1f} s")
+        rate, _, wall, _ = sweep_rate(plan, d / "dl.csv", workers=2, scheduler="local")
+        print(f"dask --scheduler local (its start-up included): {rate:,.1f} runs/s = "
+              f"{rate / one:.2f}x one local worker, {wall:.1f} s")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=1000, help="lockstep episodes")
     ap.add_argument("--steps", type=int, default=200, help="steps per lockstep episode")
-    ap.add_argument("--parallel", type=int, default=400, help="episodes of the worker runs")
+    ap.add_argument("--parallel", type=int, default=1000, help="episodes of the worker runs")
+    ap.add_argument("--reps", type=int, default=3, help="repetitions of the worker runs")
     ap.add_argument("--worlds", type=int, default=10_000, help="end-to-end worlds")
     ap.add_argument("--skip-dask", action="store_true")
+    ap.add_argument("--only", choices=("lockstep", "parallel", "e2e"), default=None)
     a = ap.parse_args()
     k = 10
+    print(f"load average at start: {os.getloadavg()[0]:.2f} ({os.cpu_count()} cores)")
 
-    base = floor(a.episodes, k, a.steps)
-    print(f"batched floor ({a.episodes} episodes x {k} obstacles): {base:,.0f} episode-steps/s")
-    worlds = {"all acting": [acting(k, a.steps, i) for i in range(a.episodes)],
-              "typical clutter": clutter(a.episodes)}
-    for label, scns in worlds.items():
-        for planner, goal in (("traditional", 0.5), ("fuzzy", 0.25)):
-            rate = lockstep(planner, scns)
-            print(f"lockstep {planner}, {label}: {rate:,.0f} episode-steps/s = "
-                  f"{rate / base:.2f}x the floor (goal >= {goal}x)")
-        rate = lockstep("fuzzy", with_tables(scns))
-        print(f"lockstep fuzzy (planner.fuzzy.evaluation: table, an approximation), {label}: "
-              f"{rate:,.0f} episode-steps/s = {rate / base:.2f}x the floor")
+    if a.only in (None, "lockstep"):
+        base = floor(a.episodes, k, a.steps)
+        print(f"batched floor ({a.episodes} episodes x {k} obstacles): {base:,.0f} "
+              "episode-steps/s")
+        worlds = {"all acting": [acting(k, a.steps, i) for i in range(a.episodes)],
+                  "typical clutter": clutter(a.episodes)}
+        for label, scns in worlds.items():
+            for planner, goal in (("traditional", 0.5), ("fuzzy", 0.25)):
+                lockstep(planner, scns[:50])  # warm-up
+                rate = max(lockstep(planner, scns) for _ in range(2))
+                base = max(base, floor(a.episodes, k, a.steps))  # the floor, best of all too
+                print(f"lockstep {planner}, {label}: {rate:,.0f} episode-steps/s = "
+                      f"{rate / base:.2f}x the floor (goal >= {goal}x)")
+            rate = lockstep("fuzzy", with_tables(scns))
+            print(f"lockstep fuzzy (planner.fuzzy.evaluation: table, an approximation), "
+                  f"{label}: {rate:,.0f} episode-steps/s = {rate / base:.2f}x the floor")
 
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         f = d / "bench.yaml"
-        f.write_text(textwrap.dedent(SWEEP.format(episodes=a.parallel, batch=25,
-                                                  count="[5, 10]")))  # 2x16 tasks
-        plan = Plan.load(f)
-        one, _, _ = sweep_rate(plan, d / "one.csv", workers=1)
-        two, _, _ = sweep_rate(plan, d / "two.csv", workers=2)
-        print(f"local: 1 worker {one:,.1f} runs/s, 2 workers {two:,.1f} runs/s = "
-              f"{two / one:.2f}x (goal >= 1.8x)")
-        if not a.skip_dask:
-            try:
-                import distributed  # noqa: F401
-            except ImportError:
-                print("dask: not installed (pip install 'fuzzapf[dask]')")
-            else:
-                dask, _, _ = sweep_rate(plan, d / "dask.csv", workers=2, scheduler="local")
-                print(f"dask LocalCluster, 2 workers: {dask:,.1f} runs/s = {dask / one:.2f}x "
-                      "one local worker (goal >= 1.5x; includes the cluster's start-up)")
+        if a.only in (None, "parallel"):
+            f.write_text(textwrap.dedent(SWEEP.format(episodes=a.parallel, batch=50,
+                                                      count="[5, 10]")))
+            dask = not a.skip_dask
+            if dask:
+                try:
+                    import distributed  # noqa: F401
+                except ImportError:
+                    print("dask: not installed (pip install 'fuzzapf[dask]')")
+                    dask = False
+            parallel(Plan.load(f), d, a.reps, dask)
 
-        f.write_text(textwrap.dedent(SWEEP.format(episodes=a.worlds, batch=500, count=10)))
-        plan = Plan.load(f)
-        for label, mode in (("auto: fuzzy in lockstep too", None), ("--engine lockstep", True)):
-            rate, steps, wall = sweep_rate(plan, d / "e2e.csv", workers=2, lockstep=mode)
-            print(f"end to end ({label}): {a.worlds:,} worlds x 10 obstacles x "
-                  f"{{traditional, fuzzy}}, 2 workers, in {wall:.1f} s ({steps:,} "
-                  f"episode-steps, {steps / wall:,.0f}/s; goal < 20 s)")
+        if a.only in (None, "e2e"):
+            f.write_text(textwrap.dedent(SWEEP.format(episodes=a.worlds, batch=500, count=10)))
+            plan = Plan.load(f)
+            rate, steps, wall, _ = sweep_rate(plan, d / "e2e.csv", workers=2)
+            print(f"end to end: {a.worlds:,} worlds x 10 obstacles x {{traditional, fuzzy}}, "
+                  f"2 workers, in {wall:.1f} s ({steps:,} episode-steps, {steps / wall:,.0f}/s; "
+                  "goal < 20 s)")
 
 
 if __name__ == "__main__":

@@ -192,7 +192,15 @@ def _run(plan: Plan, eps: list[Any], grid: int, name: str, logs: str, log_dir: P
 _WORKER: dict[str, Any] = {}
 
 
+#: one thread per numeric library in a worker: the workers are the parallelism, and a
+#: library's own thread pool per worker would oversubscribe the cores
+ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                              "NUMEXPR_NUM_THREADS")}
+
+
 def _init_worker(plan: Plan, logs: str, log_dir: Path | None, lockstep: bool | None) -> None:
+    for k, v in ONE_THREAD.items():
+        os.environ.setdefault(k, v)
     # the parent decides when to stop: Ctrl-C reaches the whole process group
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
@@ -253,7 +261,7 @@ def _dask(plan: Plan, tasks: list[Task], workers: int, scheduler: str, logs: str
     cluster = None
     if scheduler == "local":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, host="127.0.0.1")
+                               dashboard_address=None, host="127.0.0.1", env=ONE_THREAD)
         client = Client(cluster)
     else:
         client = Client(scheduler, timeout=30)
