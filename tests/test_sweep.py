@@ -484,9 +484,9 @@ random:
 @pytest.mark.parametrize("planner", list(planner_names()))
 def test_lockstep_equals_per_episode_runs(write: Callable[..., Path], planner: str) -> None:
     """200 random episodes per planner, grouped by structure and advanced in lockstep: for a
-    batch-invariant planner each record and each metric equals the episode's own run to 1e-9
-    (that is what lets a sweep use lockstep and stay replayable by `run`); so do the metrics
-    `lockstep_metrics` tallies without a record (what sweeps call)."""
+    batch-invariant planner each record and each metric equals the episode's own run bit for
+    bit (that is what lets a sweep use lockstep and stay replayable by `run`); so do the
+    metrics `lockstep_metrics` tallies without a record (what sweeps call)."""
     from fuzzapf_cli.engine import lockstep_metrics, simulate, simulate_lockstep
     from fuzzapf_cli.planners import make_planner
 
@@ -511,13 +511,9 @@ def test_lockstep_equals_per_episode_runs(write: Callable[..., Path], planner: s
                     a.pop("att_dominance")
                 assert (a.pop("outcome"), a.pop("steps"), a.pop("reason")) == \
                     (b.pop("outcome"), b.pop("steps"), b.pop("reason"))
-                for k, v in a.items():
-                    assert v == b[k] if v is None or b[k] is None else \
-                        v == pytest.approx(b[k], rel=1e-9, abs=1e-9), k
+                assert a == b
             for name, want in alone.record.arrays().items():
-                got = getattr(run.record, name)
-                scale = max(1.0, float(np.abs(want).max())) if want.size else 1.0
-                np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * scale, err_msg=name)
+                np.testing.assert_array_equal(getattr(run.record, name), want, err_msg=name)
 
 
 def test_sweep_rows_equal_per_episode_rows(write: Callable[..., Path], tmp_path: Path) -> None:
