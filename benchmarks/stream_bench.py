@@ -142,8 +142,10 @@ def main() -> int:
                   f"{r['rss_kb'] / base:>7.2f}x {rate:>9,.0f} {ratio:>27}")
     top = best[("streamed", counts[-1])]["rss_kb"] / base
     verdict = "meets" if top <= GOAL else "misses"
-    print(f"largest streamed run: {top:.2f}x the smallest's RSS ({verdict} the goal <= {GOAL}x); "
-          "the logs streamed and in memory are identical byte for byte")
+    same = ("; the logs streamed and in memory are identical byte for byte"
+            if any(how == "in memory" for how, _ in best) else "")
+    print(f"largest streamed run: {top:.2f}x the smallest's RSS ({verdict} the goal "
+          f"<= {GOAL}x){same}")
     return 0 if top <= GOAL else 1
 
 

@@ -196,6 +196,10 @@ def run(
     [bold]fuzzapf inspect[/bold]. Without a SCENARIO it runs fig6_moving, the paper's Fig. 6.
     With [bold]--check[/bold] the exit code tells whether the scenario's expect block held.
 
+    The run is streamed to its log (a fixed number of steps in memory, however long it
+    is); with [bold]--keep-partial[/bold] an interrupted run leaves the steps so far as a
+    log of its own.
+
     Example: [bold]fuzzapf run fig4_goal_near_obstacle --planner traditional --check[/bold]
     """
     from ..log import LogSink
