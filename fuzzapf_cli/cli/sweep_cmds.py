@@ -122,7 +122,8 @@ def sweep_run(
     engine: Annotated[str, typer.Option(
         "--engine", metavar="auto|lockstep|episode",
         help="auto: a batch's episodes advance together for planners whose runs are then "
-        "their own (batch-invariant: traditional, improved, fuzzy), on their own otherwise; "
+        "their own (batch-invariant: traditional, improved, fuzzy, dwa), on their own "
+        "otherwise (orca); "
         "lockstep: together for every planner; episode: each on its own, as `run`.")] = "auto",
     as_json: JsonOpt = False,
 ) -> None:
