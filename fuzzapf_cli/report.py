@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from types import TracebackType
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Self
 
 import numpy as np
 from rich import box
@@ -564,14 +564,18 @@ class StepProgress:
         self._task: TaskID | None = None
         self.enabled = console.is_terminal and not console.is_dumb_terminal
 
-    def _start(self, total: int | None) -> None:
+    speed_estimate_period = 30.0  # seconds of history behind a rate (rich's default)
+
+    def _columns(self) -> tuple[Any, ...]:
+        return (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                TimeElapsedColumn())
+
+    def _start(self, total: int | None, completed: int = 0) -> None:
         self._bar = Progress(
-            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), console=self.console, transient=True,
-            redirect_stdout=False, redirect_stderr=False,
-        )
+            *self._columns(), console=self.console, transient=True, redirect_stdout=False,
+            redirect_stderr=False, speed_estimate_period=self.speed_estimate_period)
         self._bar.start()
-        self._task = self._bar.add_task(escape(self.label), total=total)
+        self._task = self._bar.add_task(escape(self.label), total=total, completed=completed)
 
     def __call__(self, step: int, max_steps: int) -> None:
         if not self.enabled:
@@ -605,7 +609,7 @@ class StepProgress:
             self._bar.stop()
             self._bar = None
 
-    def __enter__(self) -> StepProgress:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
@@ -759,35 +763,25 @@ class RateColumn(TextColumn):
         return Text("–/s" if speed is None else f"{speed:,.0f} episodes/s")
 
 
-class SweepProgress:
-    """A sweep's progress bar on `console` (stderr): episodes done, episodes/s and the ETA.
-    Drawn only on a terminal; a context manager, so the bar is always removed."""
+class SweepProgress(StepProgress):
+    """A sweep's progress bar on `console` (stderr): episodes done, episodes/s and the ETA
+    (`bar(done, total)`); drawn only on a terminal, removed when the context ends."""
+
+    speed_estimate_period = 10.0
 
     def __init__(self, console: Console, label: str) -> None:
+        super().__init__(console, label, after=0)
+
+    def _columns(self) -> tuple[Any, ...]:
         from rich.progress import TimeRemainingColumn
 
-        self.enabled = console.is_terminal and not console.is_dumb_terminal
-        self._bar = Progress(
-            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-            RateColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=console,
-            transient=True, redirect_stdout=False, redirect_stderr=False,
-            speed_estimate_period=10.0)
-        self._task: TaskID | None = None
-        self.label = label
+        return (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                RateColumn(), TextColumn("ETA"), TimeRemainingColumn())
 
-    def __call__(self, done: int, total: int) -> None:
+    def __call__(self, done: int, total: int) -> None:  # type: ignore[override]
         if not self.enabled:
             return
-        if self._task is None:
-            self._bar.start()
-            self._task = self._bar.add_task(escape(self.label), total=total, completed=done)
-        else:
+        if self._bar is None:
+            self._start(total, done)
+        elif self._task is not None:
             self._bar.update(self._task, completed=done)
-
-    def __enter__(self) -> SweepProgress:
-        return self
-
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
-        if self._task is not None:
-            self._bar.stop()
