@@ -305,6 +305,7 @@ def compare(
 
     Example: [bold]fuzzapf compare traditional vs fuzzy -s fig6_moving[/bold]
     """
+    from ..log import LogSink
     from ..report import StepProgress, compare_table, run_summary
     from ..scenario import bundled_scenarios, file_stem, resolve_scenario
 
@@ -348,10 +349,20 @@ def compare(
             for ref, scn, name in jobs:
                 if len(scns) > 1:
                     bar.describe(f"{scn.name} · {name}")
-                result = _simulate(scn, name, _source(ref),
-                                   where.steps(scn.sim.dt, label=f"{scn.name} · {name}"))
-                where.at = f"writing the log {_log_path(scn, name)}"
-                log = None if no_log else _write_log(result, _log_path(scn, name))
+                # streamed to its log unless the overlay figures need the records
+                sink = None if no_log or plot_dir is not None else LogSink(
+                    _log_path(scn, name))
+                try:
+                    result = _simulate(
+                        scn, name, _source(ref),
+                        where.steps(scn.sim.dt, label=f"{scn.name} · {name}"),
+                        None if sink is None else (lambda _label, s=sink: [s]))
+                    where.at = f"writing the log {_log_path(scn, name)}"
+                    log = (None if no_log else str(sink.write(result)) if sink is not None
+                           else _write_log(result, _log_path(scn, name)))
+                finally:
+                    if sink is not None:
+                        sink.close()
                 summaries.append(run_summary(result, log))
                 if plot_dir is not None:
                     by_scn.setdefault(scn.name or "scenario", []).append(result)
