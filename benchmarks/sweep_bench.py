@@ -21,6 +21,7 @@ in under 20 s on a 2-core machine.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import tempfile
 import textwrap
@@ -114,10 +115,36 @@ def sweep_rate(plan: Plan, out: Path, **kw: object) -> tuple[float, int, float, 
     return len(res.rows) / wall, steps, wall, cpu
 
 
+def _burn(n: int) -> float:
+    s = 0
+    for i in range(n):
+        s += i * i
+    return float(s)
+
+
+def machine_scaling(n: int = 3_000_000, reps: int = 3) -> float:
+    """Throughput of two forked processes each running a pure-Python loop against one doing
+    it alone, best of `reps`: what the machine gives two workers right now (2.0 on two idle
+    cores; less while other work shares them)."""
+    import multiprocessing as mp
+
+    one = two = math.inf
+    with mp.get_context("fork").Pool(2) as pool:
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            _burn(n)
+            one = min(one, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            pool.map(_burn, [n, n])
+            two = min(two, time.perf_counter() - t0)
+    return 2 * one / two
+
+
 def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
     """1 worker, 2 workers and a started 2-worker Dask LocalCluster, interleaved, best of
     `reps` each, after a warm-up run (first calls: imports, controllers)."""
     sweep_rate(plan, d / "warm.csv", workers=1)
+    machine = machine_scaling()
     cluster = None
     if dask:
         from distributed import LocalCluster
@@ -147,6 +174,8 @@ def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
     print(f"local: 1 worker {one:,.1f} runs/s, 2 workers {two:,.1f} runs/s = {two / one:.2f}x "
           f"(goal >= 1.8x; best of {reps}); CPU s 1 worker {cpu1:.2f}, 2 workers (parent + "
           f"workers) {cpu2:.2f}: parallel overhead {cpu2 / cpu1 - 1:+.0%}")
+    print(f"the machine, same run: 2 processes of a pure-Python loop {machine:.2f}x one (2.0 "
+          "on two idle cores)")
     if cluster is not None:
         dk, _ = best["dask"]
         print(f"dask LocalCluster, 2 workers, started: {dk:,.1f} runs/s = {dk / one:.2f}x one "
