@@ -5,7 +5,7 @@ sampled aggregate are read from tables built once per output variable, in O(u) l
 point instead of O(u·N) sums (u used output sets, N samples). Equal to the direct sums up to
 rounding.
 
-Every step is elementwise over points (a sorting network of minimum/maximum, one lookup per
+Every step is per point (each point's strengths sorted on their own, one lookup per
 query, sums in a fixed order), so a point's result does not depend on which other points are
 evaluated with it, bit for bit (`Controller` relies on it: docs/model.md, "Batch invariance").
 """
@@ -102,7 +102,7 @@ class LayerCake:
     0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
     """
 
-    __slots__ = ("_env_lists", "_network", "_qa", "_qm", "_ra", "_rank", "_rm", "_tab_list",
+    __slots__ = ("_env_lists", "_qa", "_qm", "_ra", "_rank", "_rm", "_tab_list",
                  "_u", "_width")
 
     #: Up to this many points are evaluated one by one in Python floats (a few numpy calls
@@ -138,8 +138,6 @@ class LayerCake:
         self._env_lists: list[list[float]] = g.tolist()
         self._tab_list: list[tuple[float, float, float, float]] = [
             tuple(r) for r in tab.tolist()]
-        # compare-exchange pairs of an insertion sorting network (descending)
-        self._network = tuple((j - 1, j) for i in range(1, u) for j in range(i, 0, -1))
 
     @classmethod
     def build(cls, mu: FloatArray, weights: FloatArray) -> LayerCake | None:
@@ -161,23 +159,23 @@ class LayerCake:
             cols = [v.tolist() for v in vals]
             return np.array([self.point([col[i] for col in cols]) for i in range(k)],
                             dtype=np.float64).reshape(k, 2).T
-        bits = [np.full(k, s, dtype=np.int64) for s in range(u)]  # set index, then mask
-        for a, b in self._network:  # after it, vals[0] >= vals[1] >= ... (NaN: all NaN)
-            va, vb = vals[a], vals[b]
-            swap = va < vb
-            vals[a], vals[b] = np.maximum(va, vb), np.minimum(va, vb)
-            ba, bb = bits[a], bits[b]
-            bits[a], bits[b] = np.where(swap, bb, ba), np.where(swap, ba, bb)
-        masks = [np.left_shift(1, bits[0])]
-        for s in range(1, u):
-            masks.append(masks[-1] | np.left_shift(1, bits[s]))
+        w = np.stack(vals)  # (u, k)
+        # Each column sorted on its own (exact, whatever k): descending strengths; ties in
+        # either order give the same bits (see the class docstring). A NaN strength makes
+        # the whole column NaN, as in `point`.
+        order = np.argsort(-w, axis=0, kind="stable")
+        w = np.take_along_axis(w, order, axis=0)
+        nan = np.isnan(w).any(axis=0)
+        if nan.any():
+            w[:, nan] = np.nan
+        masks = np.bitwise_or.accumulate(np.left_shift(1, order), axis=0)
         # queries: S_j at its upper end w_(j) (j = 1..u) and at its lower end w_(j+1)
         # (j = 1..u−1; H(0) = 0 for j = u)
         c = np.empty((2 * u - 1, k))
         env = np.empty((2 * u - 1, k), dtype=np.int64)  # envelope row: mask − 1
-        c[:u], env[:u] = vals, masks
+        c[:u], env[:u] = w, masks
         if u > 1:
-            c[u:], env[u:] = vals[1:], masks[:-1]
+            c[u:], env[u:] = w[1:], masks[:-1]
         env -= 1
         cf, ef = c.ravel(), env.ravel()
         at = ef * self._width + self._rank.rank(ef, cf)
@@ -198,7 +196,7 @@ class LayerCake:
         """`area_moment_rows` for one point in Python floats: the same lookups and the same
         operations in the same order (IEEE double either way), hence the same bits."""
         u = self._u
-        if any(x != x for x in w):  # NaN: the network would make every strength NaN
+        if any(x != x for x in w):  # NaN: every strength NaN, as in area_moment_rows
             return math.nan, math.nan
         idx = sorted(range(u), key=w.__getitem__, reverse=True)
         vals = [w[s] for s in idx]
