@@ -31,8 +31,8 @@ from numpy.typing import NDArray
 
 from . import geometry
 from .errors import FuzzapfError
-from .escapes import Escape
-from .kinematics import MODELS, Drive, DriveInputs
+from .escapes import MAX_ENGAGEMENTS, Escape, make_escape
+from .kinematics import MODELS, Drive, DriveInputs, wrap_angle
 from .planners import Motion, Planner, World, make_planner
 from .scenario import Scenario
 
@@ -346,9 +346,7 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
     first = scenarios[0]
     dt, k = first.sim.dt, len(first.obstacles)
     with_accel = {s.robot.max_accel is not None for s in scenarios}
-    kin = {_limits_set(s) for s in scenarios}
-    if (len(with_accel) > 1 or len(kin) > 1
-            or any(s.sim.dt != dt or len(s.obstacles) != k for s in scenarios)):
+    if len({lockstep_key(s) for s in scenarios}) > 1:
         raise ValueError("episodes advanced together must share dt, the number of obstacles, "
                          "whether the robot has max_accel, its kinematic model and which "
                          "of the model's limits are set")
@@ -428,12 +426,13 @@ def _accel(scenarios: Sequence[Scenario], m: FloatArray, dt: float, predicts: bo
     return (acc, obs_grow), goal_grow
 
 
-def _limits_set(scn: Scenario) -> tuple[object, ...]:
-    """The kinematic model's name and which of its optional limits are set (episodes in
-    lockstep share these: a limit is an array over all of them or absent)."""
+def lockstep_key(scn: Scenario) -> tuple[object, ...]:
+    """What episodes advanced together must share: dt, the number of obstacles, whether the
+    robot has max_accel, its kinematic model and which of the model's optional limits are
+    set (a limit is an array over all episodes or absent)."""
     cfg = scn.robot.kinematics
-    return (cfg.model, *(getattr(cfg, f) is None for f in ("max_accel", "max_alpha")
-                         if hasattr(cfg, f)))
+    return (scn.sim.dt, len(scn.obstacles), scn.robot.max_accel is not None, cfg.model,
+            *(getattr(cfg, f) is None for f in ("max_accel", "max_alpha") if hasattr(cfg, f)))
 
 
 def _apply_schedule(eps: Episodes, s: State, live: IntArray) -> bool:
@@ -886,9 +885,11 @@ class _EscapeState:
     def _row(self, live: IntArray, e: int) -> int:
         return int(np.flatnonzero(live == e)[0])
 
-    def _view(self, eps: Episodes, s: State, row: int
+    def _view(self, eps: Episodes, s: State, clear: tuple[FloatArray, FloatArray], row: int
               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-        rho, n_hat = s.world.clearance()  # type: ignore[union-attr]
+        """One escaping episode's inputs; `clear` is the world's clearance, computed once
+        per phase for every escaping episode."""
+        rho, n_hat = clear
         rho0 = eps.rho0
         if eps.one is None:
             rho, n_hat, rho0 = rho[row], n_hat[row], rho0[row]
@@ -900,12 +901,11 @@ class _EscapeState:
                   ended: dict[int, Ending], step: int) -> None:
         """Phase 5b: a `stuck` ending becomes an engagement while the episode has some left;
         an engagement ends when progress resumes (the robot closer to the goal than ever)."""
-        from .escapes import MAX_ENGAGEMENTS, make_escape
-
         for e in list(self.active):
             row = self._row(live, e)
             if det.best_step[row] == step:
                 del self.active[e]
+        clear = None
         for row, (outcome, reason, _) in list(ended.items()):
             e = int(live[row])
             if outcome != "stuck":
@@ -919,7 +919,9 @@ class _EscapeState:
             del ended[row]
             self.count[e] = n + 1
             esc = make_escape(self.name, self.seeds[e], n)  # type: ignore[arg-type]
-            esc.engage(*self._view(eps, s, row))
+            if clear is None:
+                clear = s.world.clearance()  # type: ignore[union-attr]
+            esc.engage(*self._view(eps, s, clear, row))
             self.active[e] = esc
             det.best_step[row] = step  # a fresh window from here
         det.stuck_due = int((det.best_step + eps.window).min())
@@ -929,9 +931,10 @@ class _EscapeState:
         """Phase 1b: each escaping episode's direction replaces its resultant (the record
         keeps the planner's); a strategy that hands back leaves the resultant."""
         total = total.copy()
+        clear = s.world.clearance()  # type: ignore[union-attr]
         for e, esc in list(self.active.items()):
             row = self._row(live, e)
-            x, goal, rho, n_hat, rho0 = self._view(eps, s, row)
+            x, goal, rho, n_hat, rho0 = self._view(eps, s, clear, row)
 
             def toward(g: FloatArray, row: int = row) -> FloatArray:
                 w = s.world
@@ -1206,7 +1209,7 @@ class _Tally:
         moving = length > 0
         heading = np.arctan2(seg[:, 1], seg[:, 0])
         with np.errstate(invalid="ignore"):
-            dh = np.abs((heading - self.heading + math.pi) % (2 * math.pi) - math.pi)
+            dh = np.abs(wrap_angle(heading - self.heading))
         turned = moving & ~np.isnan(self.heading)
         if turned.any():
             self.turn += np.where(turned, dh, 0.0)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..engine import SimulationError, lockstep_metrics, simulate
+from ..engine import SimulationError, lockstep_key, lockstep_metrics, simulate
 from ..io_safety import Interrupted, interrupts
 from ..planners import make_planner
 from ..scenario import file_stem
@@ -107,9 +107,9 @@ def log_path(log_dir: Path, plan: Plan, episode: int, g: int, planner: str) -> P
 
 
 def _structure(scn: Any) -> tuple[Any, ...]:
-    """What episodes advanced in lockstep must share (`engine.simulate_lockstep`)."""
-    return (scn.sim.dt, tuple(type(o).__name__ for o in scn.obstacles),
-            scn.robot.max_accel is None)
+    """What episodes advanced in lockstep must share (`engine.lockstep_key`), and the
+    obstacles' kinds, whose shapes are stacked over the episodes."""
+    return (lockstep_key(scn), tuple(type(o).__name__ for o in scn.obstacles))
 
 
 def _alone(scn: Any, planner: Any) -> tuple[Any, str | None]:
