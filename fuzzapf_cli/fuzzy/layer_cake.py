@@ -153,13 +153,12 @@ class LayerCake:
     def area_moment_rows(self, rows: list[FloatArray]) -> FloatArray:
         """(2, k) area and moment for the strengths of the u sets, one (k,) array per set."""
         u = self._u
-        vals = [np.ascontiguousarray(r, dtype=np.float64) for r in rows]
-        k = vals[0].shape[0]
+        w = np.array(rows, dtype=np.float64)  # (u, k)
+        k = w.shape[1]
         if k <= self.SCALAR_MAX:
-            cols = [v.tolist() for v in vals]
+            cols = w.tolist()
             return np.array([self.point([col[i] for col in cols]) for i in range(k)],
                             dtype=np.float64).reshape(k, 2).T
-        w = np.stack(vals)  # (u, k)
         # Each column sorted on its own (exact, whatever k): descending strengths; ties in
         # either order give the same bits (see the class docstring). A NaN strength makes
         # the whole column NaN, as in `point`.

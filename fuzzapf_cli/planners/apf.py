@@ -95,10 +95,10 @@ class APFPlanner(Planner):
 
     @property
     def batch_invariant(self) -> bool:
-        """Fixed gains: every step is elementwise numpy over episodes, so yes. Gains from
-        controllers: no, since a controller picks its centroid algorithm by the number of
-        points it is given (results agree to ~1e-12, which chaotic stretches of a run, such
-        as a bounce, amplify)."""
+        """Fixed gains: every step is elementwise numpy over episodes, so yes. Gains from a
+        subclass's own `gains()`: not known, so no; a planner whose gains are proven
+        batch-invariant says so (the fuzzy planner: its controllers evaluate each point on
+        its own, docs/model.md "Batch invariance")."""
         return self._gains_are_fixed
 
     def attraction(self, w: World) -> FloatArray:
