@@ -112,15 +112,8 @@ def scene_template(run: Run, numbers: Numbers, arrow_scale: float, arrow_max: fl
                 {"key": "name", "value": name.replace("\x00", "")},
                 {"key": "radius", "value": repr(ob.radius)}]
         meta.append({"key": "influence", "value": repr(ob.influence)})
-        if ob.kind == "disc":
-            prims: dict[str, Any] = {"cylinders": [
-                _disc(tpl, ox, oy, 2 * (ob.radius + ob.influence), 0.02, INFLUENCE_RGBA),
-                _disc(tpl, ox, oy, 2 * ob.radius, ob.radius, OBSTACLE_RGBA),
-            ]}
-        else:
-            at = {"x": tpl.hole(ox), "y": tpl.hole(oy)}
-            prims = ob.shape().scene_primitives(0, at, ob.influence, OBSTACLE_RGBA,
-                                                INFLUENCE_RGBA)
+        at = {"x": tpl.hole(ox), "y": tpl.hole(oy)}
+        prims = ob.shape().scene_primitives(0, at, ob.influence, OBSTACLE_RGBA, INFLUENCE_RGBA)
         entities.append(_entity(f"obstacle/{j}", metadata=meta,
                                 texts=[_label(tpl, ox, oy, name)], **prims))
     # Arrows start at the robot centre, above its body so they stay visible from the top.
