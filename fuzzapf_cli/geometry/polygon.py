@@ -380,14 +380,19 @@ def influence_outline(v: FloatArray, closed: bool, influence: float,
     return out[np.any(out[:, 0] != out[:, 1], axis=-1)]  # no zero-length pieces (padding)
 
 
+def signed_area(v: FloatArray) -> float:
+    """Signed area of a polygon (n, 2) by the shoelace formula (> 0 counter-clockwise)."""
+    pts = np.asarray(v, dtype=np.float64)
+    return 0.5 * float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1)
+                              - np.roll(pts[:, 0], -1) * pts[:, 1]))
+
+
 def triangulate(v: FloatArray) -> list[tuple[int, int, int]]:
     """Ear-clipping triangulation of a simple polygon (n, 2), either orientation: n − 2
     triangles as vertex indices (for the log's filled body)."""
     pts = np.asarray(v, dtype=np.float64)
     idx = list(range(len(pts)))
-    area = 0.5 * float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1)
-                              - np.roll(pts[:, 0], -1) * pts[:, 1]))
-    if area < 0:
+    if signed_area(pts) < 0:
         idx.reverse()
     out: list[tuple[int, int, int]] = []
     guard = 0

@@ -213,7 +213,7 @@ class Obstacle(Model):
         if out is not None:
             v, closed = out
             key = given[0]
-            if closed and abs(_area(v)) <= 1e-12:
+            if closed and abs(geometry.polygon.signed_area(v)) <= 1e-12:
                 raise Located([((key,), "the polygon has no area (its vertices are on one "
                                 "line); use polyline for walls")])
             if not closed and np.all(np.hypot(*np.diff(v, axis=0).T) == 0.0):
@@ -456,11 +456,6 @@ def body_problems(scn: Scenario, indices: list[int]) -> list[tuple[tuple[str | i
                  f"{scn.goal.tolerance:g} without touching it")
             )
     return problems
-
-
-def _area(v: np.ndarray) -> float:
-    """Signed area of a polygon (n, 2) by the shoelace formula."""
-    return 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
 
 
 def _obstacle_label(i: int, ob: Obstacle) -> str:
