@@ -19,6 +19,7 @@ from pathlib import Path
 import yaml
 
 from ..scenario import Scenario
+from .serializer import yaml_text
 
 PREFIX = "maps/"
 
@@ -70,4 +71,4 @@ def with_logged_maps(scenario_yaml: str, attachments: dict[str, bytes]) -> str:
         copy = root / PREFIX / str(j) / "map.yaml"
         if isinstance(ob, dict) and isinstance(ob.get("map"), dict) and copy.is_file():
             ob["map"]["yaml"] = str(copy)
-    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100)
+    return yaml_text(data)
