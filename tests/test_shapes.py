@@ -320,3 +320,35 @@ def test_map_swept_gap_is_the_exact_minimum_along_the_step(yaw, scale) -> None:
             assert -1e-9 <= r_when[q, 0] <= 0.0
         elif gap[q, 0] > 0.0:
             assert when[q, 0] == 1.0
+
+
+@pytest.mark.parametrize("index", [[3, 0], [1], [2, 4, 1], [True, False, True, True, False]])
+def test_mixed_take_keeps_episode_parameters_aligned(index) -> None:
+    """Mixed.take over obstacles of several kinds with a leading episode dimension (per
+    episode lengths, as `scaled` makes them): the taken shape's ρ, gradient, swept gap and
+    first contact are the full shape's at the taken columns, episode by episode."""
+    from fuzzapf_cli.geometry import Disc, Polygon, stack, stack_episodes
+
+    def scene(grow: float) -> list:
+        return [Disc(np.array(0.5 * grow)), Polygon.from_vertices(L_SHAPE * grow, True),
+                Disc(np.array(0.2 + grow)), Polygon.from_vertices(SEGMENT, False),
+                Disc(np.array(1.0))]
+
+    per = [stack(scene(g)) for g in (1.0, 1.5, 2.0)]
+    full = stack_episodes(per).scaled(np.array([1.0, 0.5, 2.0]))
+    cols = np.flatnonzero(index) if np.asarray(index).dtype == bool else np.array(index)
+    part = full.take(index)
+    assert len(part) == len(cols)
+    rng = np.random.default_rng(3)
+    rel = rng.uniform(-4, 8, (3, 5, 2))  # (episodes, obstacles, 2)
+    disp = rng.uniform(-3, 3, (3, 5, 2))
+    r = np.array([0.1, 0.2, 0.3])
+    rho, n_hat = full.distance(rel, r)
+    got_rho, got_n = part.distance(rel[:, cols], r)
+    assert np.array_equal(got_rho, rho[:, cols]) and np.array_equal(got_n, n_hat[:, cols])
+    gap, frac = full.swept_gap(rel, disp, r)
+    got_gap, got_frac = part.swept_gap(rel[:, cols], disp[:, cols], r)
+    assert np.array_equal(got_gap, gap[:, cols]) and np.array_equal(got_frac, frac[:, cols])
+    assert np.array_equal(part.first_contact(rel[:, cols], disp[:, cols], r),
+                          full.first_contact(rel, disp, r)[:, cols])
+    assert np.array_equal(part.reach(), full.reach()[..., cols])

@@ -199,9 +199,11 @@ class Mixed(Shape):
         return out
 
     def reach(self) -> FloatArray:
-        out = np.empty(self.k)
-        for shape, idx in self.groups:
-            out[idx] = shape.reach()
+        parts = [(np.asarray(shape.reach()), idx) for shape, idx in self.groups]
+        lead = np.broadcast_shapes(*(r.shape[:-1] for r, _ in parts if r.ndim))
+        out = np.empty((*lead, self.k))
+        for r, idx in parts:
+            out[..., idx] = r
         return out
 
     def scaled(self, factor: FloatArray) -> Mixed:
@@ -226,11 +228,26 @@ class Mixed(Shape):
         raise IndexError(i)
 
     def take(self, index: ArrayLike) -> Shape:
+        """The obstacles at `index` (last axis, in its order), each group taking its own
+        along its own obstacle axis, so parameters with leading episode dimensions stay
+        aligned; one kind left: that kind's shape itself."""
+        index = np.asarray(index)
+        index = np.flatnonzero(index) if index.dtype == bool else np.atleast_1d(index)
+        group_of, local = np.empty(self.k, dtype=np.intp), np.empty(self.k, dtype=np.intp)
+        for g, (_, idx) in enumerate(self.groups):
+            group_of[idx], local[idx] = g, np.arange(len(idx))
         picked = []
-        for i in np.atleast_1d(index):
-            shape, j = self._locate(int(i))
-            picked.append(shape.take([j]))
-        return stack(picked)
+        for g, (shape, _) in enumerate(self.groups):
+            mine = np.flatnonzero(group_of[index] == g)
+            if mine.size:
+                picked.append((shape.take(local[index[mine]]), mine))
+        if len(picked) == 1:
+            return picked[0][0]
+        if not picked:
+            from .disc import Disc  # none of the obstacles
+
+            return Disc(np.zeros(0))
+        return Mixed(picked, len(index))
 
     def scene_primitives(self, i, at, influence, body_rgba, influence_rgba):  # type: ignore[no-untyped-def]
         shape, j = self._locate(i)

@@ -70,8 +70,9 @@ class Disc(Shape):
 
     @classmethod
     def stack(cls, shapes: Sequence[Shape]) -> Disc:
+        # along the obstacle (last) axis: radii may carry leading episode dimensions
         return Disc(np.concatenate([np.atleast_1d(s.radius)  # type: ignore[attr-defined]
-                                    for s in shapes]).astype(np.float64))
+                                    for s in shapes], axis=-1).astype(np.float64))
 
     def describe(self, i: int = 0) -> str:
         return f"disc r {float(np.ravel(self.radius)[i]):g}"
