@@ -18,7 +18,6 @@ import numpy as np
 from PIL import Image
 
 from fuzzapf_cli.engine import simulate
-from fuzzapf_cli.plot import PlotRun
 from fuzzapf_cli.plot.gif import animate_runs
 from fuzzapf_cli.scenario import load_scenario, resolve_scenario
 
@@ -36,7 +35,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--stride", type=int, default=1)
     args = ap.parse_args()
-    run = PlotRun.from_run(simulate(load_scenario(resolve_scenario("fig6_moving")), "fuzzy"))
+    run = simulate(load_scenario(resolve_scenario("fig6_moving")), "fuzzy")
     with tempfile.TemporaryDirectory() as d:
         times = {}
         for blit in (False, True):

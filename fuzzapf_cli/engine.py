@@ -23,8 +23,10 @@ steps before every horizon skip the checks (docs/model.md, "Engine").
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -125,16 +127,54 @@ class Metrics:
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
 
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> Metrics:
+        """The metrics `to_dict` gave (a log's /summary); keys Metrics does not have are
+        left out. TypeError names a missing one."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in values.items() if k in names})
 
-@dataclass
+
+class RunSource(Protocol):
+    """Where a run was read from (`log.read_log` gives a `log.LogSource`): the file, and the
+    scenario as it was logged."""
+
+    path: Path
+
+    def scenario(self) -> Scenario: ...
+
+
+class _ScenarioOf:
+    """`Run.scenario`: the scenario the run was given, or, for a run read from a log (given
+    None), its source's scenario parsed on first use and kept. Lazily, so a log whose scenario
+    no longer validates can still be diffed and its record read."""
+
+    def __get__(self, run: Run | None, owner: type | None = None) -> Scenario:
+        if run is None:
+            raise AttributeError("scenario")  # the dataclass field has no default
+        scn = run.__dict__.get("_scenario")
+        if scn is None:
+            if run.source is None:
+                raise ValueError("a Run needs a scenario or a source to parse it from")
+            scn = run.__dict__["_scenario"] = run.source.scenario()
+        return scn
+
+    def __set__(self, run: Run, value: Scenario | None) -> None:
+        run.__dict__["_scenario"] = value
+
+
+@dataclass(eq=False)  # eq would compare numpy arrays: ambiguous
 class Run:
-    """One run: its scenario, the planner's name, the per-step record (None for a run
-    streamed to a sink: `simulate(..., sink=)`) and the metrics."""
+    """One run: its scenario, the planner's name (as run: `fuzzy@robust`, `fuzzy+wall_follow`),
+    the per-step record (None for a run streamed to a sink: `simulate(..., sink=)`) and the
+    metrics. `source`: the log it was read from (`log.read_log`), None for a run simulated
+    here; such a run's scenario is parsed from the log when first asked for."""
 
-    scenario: Scenario
+    scenario: Scenario = _ScenarioOf()  # type: ignore[assignment]
     planner: str
     record: Record | None
     metrics: Metrics
+    source: RunSource | None = None
 
 
 class SimulationError(FuzzapfError, ValueError):

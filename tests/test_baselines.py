@@ -309,10 +309,10 @@ def test_log_round_trip_keeps_the_decisions(planner, tmp_path: Path):
 
 
 def test_plot_shows_what_the_planner_declares(tmp_path: Path):
-    from fuzzapf_cli.plot import PlotRun, path_figure
+    from fuzzapf_cli.plot import path_figure
     from fuzzapf_cli.plot.panels import panel_channels
 
-    runs = [PlotRun.from_run(simulate(_scn(CROSSING), p)) for p in BASELINES]
+    runs = [simulate(_scn(CROSSING), p) for p in BASELINES]
     assert [c.name for c in panel_channels(runs[1:])] == ["predicted_gap", "heading_term"]
     assert [c.name for c in panel_channels(runs[:1])] == ["neighbour", "orca_lines"]
     fig = path_figure(runs[1:])

@@ -129,7 +129,7 @@ def test_log_publishes_the_heading(tmp_path):
     assert a.read_bytes() == b.read_bytes()  # deterministic
     logged = read_log(a)
     np.testing.assert_array_equal(logged.record.heading, run.record.heading)
-    assert logged.missing_fields == ()
+    assert logged.source.missing_fields == ()
 
 
 @pytest.mark.parametrize(("kin", "field", "fragment"), [

@@ -39,6 +39,7 @@ from fuzzapf_cli.log.diff import ATOL as ATOL_DEFAULT
 from fuzzapf_cli.log.diff import RTOL as RTOL_DEFAULT
 from fuzzapf_cli.log.diff import compare_runs
 from fuzzapf_cli.scenario import (
+    ScenarioError,
     bundled_scenarios,
     load_scenario,
     parse_scenario,
@@ -111,16 +112,17 @@ def test_round_trip_gives_the_engines_arrays(key: str, runs: dict[str, Run],
     run, logged = runs[key], read_log(logs[key])
     want, got = run.record.arrays(), logged.record.arrays()
     assert list(got) == [f for f in Record.FIELDS if f not in Record.PER_RUN or f in want]
-    assert logged.missing_fields == ()
+    assert logged.source.missing_fields == ()
     for name in got:
         assert got[name].dtype == np.float64, name
         assert got[name].shape == want[name].shape, name
         assert np.array_equal(got[name], want[name]), name  # exact: repr round-trips
-    assert logged.metrics == run.metrics.to_dict()
-    assert logged.scenario_name == run.scenario.name
+    assert logged.metrics == run.metrics
+    assert logged.source.path == logs[key]
+    assert logged.source.scenario_name == run.scenario.name
     assert logged.planner == run.planner
-    assert logged.tool_version == __version__
-    assert logged.scenario() == run.scenario  # the logged YAML reproduces the run
+    assert logged.source.tool_version == __version__
+    assert logged.scenario == run.scenario  # the logged YAML reproduces the run
 
 
 def test_moving_scenario_really_moves(runs: dict[str, Run]) -> None:
@@ -387,7 +389,7 @@ def test_summarize_log(runs: dict[str, Run], logs: dict[str, Path]) -> None:
     assert s["topics"]["/summary"] == {"messages": 1, "schema": "fuzzapf.Summary"}
     assert s["topics"]["/scene"]["schema"] == "foxglove.SceneUpdate"
     json.dumps(s, allow_nan=False)  # `inspect --json` prints it as is
-    assert read_log(logs["moving"]).topics["/scene"] == {"message_count": n,
+    assert read_log(logs["moving"]).source.topics["/scene"] == {"message_count": n,
                                                          "schema": "foxglove.SceneUpdate"}
 
 
@@ -472,7 +474,7 @@ def golden_failure(meta: dict[str, Any], want: dict[str, np.ndarray], run: Run,
     with tempfile.TemporaryDirectory(dir=tmp_dir) as d:
         logged = read_log(write_run(run, Path(d) / "run.mcap"))
     got = logged.record.arrays()
-    result = compare_runs(want, got, (str(meta["outcome"]), str(logged.metrics["outcome"])),
+    result = compare_runs(want, got, (str(meta["outcome"]), logged.metrics.outcome),
                           rtol=RTOL, atol=ATOL, names=("golden", "now"))
     if result.same:
         return None
@@ -707,6 +709,25 @@ def test_diff_exit_codes_first_difference_and_json(cli: Callable, tmp_path: Path
         assert result.exit_code == 2 and result.stderr.startswith("error:"), args
 
 
+def test_a_log_whose_scenario_no_longer_validates_still_reads_and_diffs(
+        cli: Callable, tmp_path: Path) -> None:
+    """read_log parses the logged scenario only when asked (Run.scenario), so a log whose
+    scenario a later schema refuses (here: a negative robot radius) still gives its record
+    and compares with `diff`; asking for the scenario, or plotting it, is a located error."""
+    run = _run("head_on", "fuzzy")
+    bad = run.scenario.model_copy(
+        update={"robot": run.scenario.robot.model_copy(update={"radius": -0.5})})
+    log = write_run(dataclasses.replace(run, scenario=bad), tmp_path / "old.mcap")
+    back = read_log(log)
+    np.testing.assert_array_equal(back.record.robot, run.record.robot)
+    assert back.metrics == run.metrics and back.source.scenario_name == run.scenario.name
+    assert cli("diff", log, log).exit_code == 0
+    with pytest.raises(ScenarioError, match=r"old\.mcap:scenario\.yaml.*robot\.radius"):
+        back.scenario  # noqa: B018
+    plotted = cli("plot", log, "-o", tmp_path / "old.png")
+    assert plotted.exit_code == 2 and "scenario.yaml" in plotted.stderr, plotted.output
+
+
 def test_a_field_the_log_lacks_comes_back_in_its_own_shape(logs: dict[str, Path],
                                                            monkeypatch: pytest.MonkeyPatch
                                                            ) -> None:
@@ -720,5 +741,5 @@ def test_a_field_the_log_lacks_comes_back_in_its_own_shape(logs: dict[str, Path]
     name = next(iter(logs))
     logged = read_log(logs[name])
     n, k = len(logged.record), logged.record.obstacles.shape[1]
-    assert logged.missing_fields == ("eta",)
+    assert logged.source.missing_fields == ("eta",)
     assert logged.record.eta.shape == (n, k) and np.isnan(logged.record.eta).all()

@@ -228,7 +228,7 @@ def test_att_dominance_in_json_report_and_log(cli, tmp_path):
     summary = json.loads(result.stdout)
     logged = read_log(log)
     want = float(np.mean(logged.record.u_att > logged.record.u_rep))
-    assert summary["att_dominance"] == want == logged.metrics["att_dominance"]
+    assert summary["att_dominance"] == want == logged.metrics.att_dominance
     report = cli("run", "fig4_goal_near_obstacle", "-p", "traditional", "--no-log")
     assert "U_att > ΣU_rep" in report.stdout and f"{want:.4g}" in report.stdout
 

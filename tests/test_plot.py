@@ -14,8 +14,8 @@ import pytest
 from PIL import Image
 
 from fuzzapf_cli import plot
-from fuzzapf_cli.engine import simulate
-from fuzzapf_cli.plot import PlotError, PlotRun
+from fuzzapf_cli.engine import Run, simulate
+from fuzzapf_cli.plot import PlotError
 from fuzzapf_cli.plot import layout as plot_layout
 from fuzzapf_cli.scenario import load_scenario, parse_scenario, resolve_scenario
 
@@ -32,17 +32,17 @@ def _headless() -> Iterator[None]:
     plt.close("all")
 
 
-def _run(name: str, planner: str) -> PlotRun:
-    return PlotRun.from_run(simulate(load_scenario(resolve_scenario(name)), planner))
+def _run(name: str, planner: str) -> Run:
+    return simulate(load_scenario(resolve_scenario(name)), planner)
 
 
 @pytest.fixture(scope="module")
-def fig4() -> list[PlotRun]:
+def fig4() -> list[Run]:
     return [_run("fig4_goal_near_obstacle", p) for p in ("traditional", "fuzzy")]
 
 
 @pytest.fixture(scope="module")
-def fig6() -> PlotRun:
+def fig6() -> Run:
     return _run("fig6_moving", "fuzzy")
 
 
@@ -64,7 +64,7 @@ def _path_lines(fig: object, n: int) -> list[np.ndarray]:
 # --------------------------------------------------------------------------- path figures
 
 
-def test_path_png_draws_the_logged_path(fig4: list[PlotRun], tmp_path: Path) -> None:
+def test_path_png_draws_the_logged_path(fig4: list[Run], tmp_path: Path) -> None:
     run = fig4[1]
     out = plot.plot_runs([run], tmp_path / "fig4.png")
     assert out == tmp_path / "fig4.png"
@@ -83,7 +83,7 @@ def test_path_png_draws_the_logged_path(fig4: list[PlotRun], tmp_path: Path) -> 
     assert "fuzzy: reached" in legend
 
 
-def test_panels_plot_the_recorded_series(fig4: list[PlotRun]) -> None:
+def test_panels_plot_the_recorded_series(fig4: list[Run]) -> None:
     run = fig4[1]
     fig = plot.path_figure([run], panels=("forces", "gains", "clearance"))
     assert len(fig.axes) >= 5  # path + forces + η + K'_v + clearance (+ secondary axes)
@@ -98,7 +98,7 @@ def test_panels_plot_the_recorded_series(fig4: list[PlotRun]) -> None:
     assert len([a for a in only.axes if a.get_xlabel() == "t [s]"]) == 1
 
 
-def test_svg_is_valid_and_deterministic(fig4: list[PlotRun], tmp_path: Path) -> None:
+def test_svg_is_valid_and_deterministic(fig4: list[Run], tmp_path: Path) -> None:
     a = plot.plot_runs([fig4[0]], tmp_path / "a.svg")
     b = plot.plot_runs([fig4[0]], tmp_path / "b.svg")
     root = ET.parse(a).getroot()
@@ -107,7 +107,7 @@ def test_svg_is_valid_and_deterministic(fig4: list[PlotRun], tmp_path: Path) -> 
     assert a.read_bytes() == b.read_bytes()
 
 
-def test_overlay_has_one_path_and_legend_entry_per_run(fig4: list[PlotRun],
+def test_overlay_has_one_path_and_legend_entry_per_run(fig4: list[Run],
                                                        tmp_path: Path) -> None:
     _image(plot.plot_runs(fig4, tmp_path / "cmp.png"))
     fig = plot.path_figure(fig4)
@@ -119,7 +119,7 @@ def test_overlay_has_one_path_and_legend_entry_per_run(fig4: list[PlotRun],
     assert any(t.startswith("fuzzy: reached") for t in legend)
 
 
-def test_moving_obstacles_and_goal_tracks(fig6: PlotRun) -> None:
+def test_moving_obstacles_and_goal_tracks(fig6: Run) -> None:
     fig = plot.path_figure([fig6], panels=())
     tracks = _path_lines(fig, len(fig6.record))
     assert any(np.array_equal(d, fig6.record.goal) for d in tracks)
@@ -136,8 +136,8 @@ def test_collision_is_marked() -> None:
         obstacles:
           - {position: [8, 0.2], velocity: [-3.0, 0], radius: 0.5, influence: 1.0}
     """))
-    run = PlotRun.from_run(simulate(scn, "traditional"))
-    assert run.outcome == "collision"
+    run = simulate(scn, "traditional")
+    assert run.metrics.outcome == "collision"
     fig = plot.path_figure([run], panels=())
     crosses = [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "X"]
     assert crosses and np.allclose(crosses[0].get_xydata()[0], run.record.robot[-1])
@@ -146,11 +146,11 @@ def test_collision_is_marked() -> None:
 # --------------------------------------------------------------------------- field
 
 
-def test_field_png(fig4: list[PlotRun], tmp_path: Path) -> None:
+def test_field_png(fig4: list[Run], tmp_path: Path) -> None:
     _image(plot.plot_runs([fig4[1]], tmp_path / "field.png", field=True, at=50.0))
 
 
-def test_field_force_matches_the_engine(fig4: list[PlotRun]) -> None:
+def test_field_force_matches_the_engine(fig4: list[Run]) -> None:
     """The field is the planner's own: at the robot's position it gives the logged force."""
     for run in fig4:
         i = 100
@@ -160,7 +160,7 @@ def test_field_force_matches_the_engine(fig4: list[PlotRun]) -> None:
         assert np.isfinite(u[1, 1]) and u[1, 1] > 0
 
 
-def test_at_outside_the_run_and_without_field(fig4: list[PlotRun], tmp_path: Path) -> None:
+def test_at_outside_the_run_and_without_field(fig4: list[Run], tmp_path: Path) -> None:
     with pytest.raises(PlotError, match="outside the run"):
         plot.plot_runs([fig4[1]], tmp_path / "x.png", field=True, at=1e6)
     with pytest.raises(PlotError, match="--field"):
@@ -170,7 +170,7 @@ def test_at_outside_the_run_and_without_field(fig4: list[PlotRun], tmp_path: Pat
 # --------------------------------------------------------------------------- animation
 
 
-def test_gif_animation(fig6: PlotRun, tmp_path: Path) -> None:
+def test_gif_animation(fig6: Run, tmp_path: Path) -> None:
     stride = 25
     out = plot.plot_runs([fig6], tmp_path / "fig6.gif", stride=stride)
     im = _image(out)
@@ -182,7 +182,7 @@ def test_gif_animation(fig6: PlotRun, tmp_path: Path) -> None:
     assert im.convert("RGB").getextrema() != ((255, 255),) * 3
 
 
-def test_blitted_gif_frames_match_full_redraws(fig6: PlotRun, tmp_path: Path) -> None:
+def test_blitted_gif_frames_match_full_redraws(fig6: Run, tmp_path: Path) -> None:
     """Blitting (only moving artists redrawn) gives the pixels of a full redraw per frame,
     up to moving artists drawn above the static legend; and calls progress per frame."""
     from fuzzapf_cli.plot.gif import animate_runs
@@ -200,7 +200,7 @@ def test_blitted_gif_frames_match_full_redraws(fig6: PlotRun, tmp_path: Path) ->
         assert np.any(x != y, axis=-1).mean() < 1e-3, i
 
 
-def test_gif_rejects_field_and_bad_stride(fig6: PlotRun, tmp_path: Path) -> None:
+def test_gif_rejects_field_and_bad_stride(fig6: Run, tmp_path: Path) -> None:
     with pytest.raises(PlotError):
         plot.plot_runs([fig6], tmp_path / "x.gif", field=True)
     with pytest.raises(PlotError, match="stride"):
@@ -226,7 +226,7 @@ def test_fuzzy_surface_figure(tmp_path: Path) -> None:
     assert [len(a.get_lines()) for a in flat] == [4, 8, 4, 7, 8, 4]
 
 
-def test_compare_dir_writes_one_overlay_per_scenario(fig4: list[PlotRun], fig6: PlotRun,
+def test_compare_dir_writes_one_overlay_per_scenario(fig4: list[Run], fig6: Run,
                                                      tmp_path: Path) -> None:
     written = plot.plot_compare_dir(
         {"fig4_goal_near_obstacle": fig4, "fig6 moving/x": [fig6]}, tmp_path / "cmp")
@@ -241,7 +241,8 @@ def test_plot_from_a_log_file(tmp_path: Path) -> None:
     run = simulate(load_scenario(resolve_scenario("fig4_goal_near_obstacle")), "fuzzy")
     write_run(run, tmp_path / "run.mcap")
     loaded = plot.load_for_plot(tmp_path / "run.mcap")
-    assert loaded.planner == "fuzzy" and loaded.outcome == run.metrics.outcome
+    assert loaded.planner == "fuzzy" and loaded.metrics == run.metrics
+    assert loaded.source.path == tmp_path / "run.mcap"
     np.testing.assert_array_equal(loaded.record.robot, run.record.robot)
     assert loaded.scenario.obstacles == run.scenario.obstacles
     _image(plot.plot_runs([loaded], tmp_path / "from_log.png"))
@@ -250,7 +251,7 @@ def test_plot_from_a_log_file(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- errors
 
 
-def test_unknown_suffix_and_panel(fig4: list[PlotRun], tmp_path: Path) -> None:
+def test_unknown_suffix_and_panel(fig4: list[Run], tmp_path: Path) -> None:
     with pytest.raises(PlotError, match=r"\.png"):
         plot.plot_runs(fig4, tmp_path / "x.jpeg")
     with pytest.raises(PlotError, match="did you mean 'gains'"):
@@ -260,7 +261,7 @@ def test_unknown_suffix_and_panel(fig4: list[PlotRun], tmp_path: Path) -> None:
 
 
 def test_missing_matplotlib_names_the_extra(monkeypatch: pytest.MonkeyPatch,
-                                            fig4: list[PlotRun], tmp_path: Path) -> None:
+                                            fig4: list[Run], tmp_path: Path) -> None:
     real_import = builtins.__import__
 
     def no_mpl(name: str, *args: object, **kwargs: object) -> object:
@@ -275,7 +276,7 @@ def test_missing_matplotlib_names_the_extra(monkeypatch: pytest.MonkeyPatch,
         plot.plot_fuzzy_surfaces(tmp_path / "s.png")
 
 
-def test_overlay_of_different_worlds_is_refused(fig4: list[PlotRun], fig6: PlotRun,
+def test_overlay_of_different_worlds_is_refused(fig4: list[Run], fig6: Run,
                                                 tmp_path: Path) -> None:
     with pytest.raises(PlotError, match="cannot overlay fig6_moving"):
         plot.plot_runs([fig4[0], fig6], tmp_path / "x.png")
@@ -288,7 +289,7 @@ def test_a_colour_names_one_obstacle() -> None:
     scn = parse_scenario("robot: {start: [0, 0], velocity: [0.3, 0.3]}\n"
                          "goal: {position: [30, 30]}\nobstacles:\n" + far
                          + "  - {position: [20, 18]}\n", "nine.yaml")
-    (run,) = [PlotRun.from_run(simulate(scn, "fuzzy"))]
+    (run,) = [simulate(scn, "fuzzy")]
     colours = plot_layout.obstacle_colours_for([run])
     shown, _ = plot_layout.shown_obstacles([run])
     assert 8 in shown and len(shown) == plot.MAX_OBSTACLE_LINES
@@ -301,7 +302,7 @@ def test_one_sample_run_is_drawn_with_markers(tmp_path: Path) -> None:
     single sample in every panel."""
     scn = parse_scenario("robot: {start: [10, 10]}\ngoal: {position: [10.2, 10.1]}\n"
                          "obstacles:\n  - {position: [15, 15], influence: 5}\n", "at_goal.yaml")
-    run = PlotRun.from_run(simulate(scn, "fuzzy"))
+    run = simulate(scn, "fuzzy")
     assert len(run.record) == 1
     fig = plot.path_figure([run])
     lines = [ln for ax in fig.axes[1:] for ln in ax.get_lines() if len(ln.get_xdata()) == 1]

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgb
 
-from fuzzapf_cli.engine import simulate
-from fuzzapf_cli.plot import PlotRun, path_figure
+from fuzzapf_cli.engine import Run, simulate
+from fuzzapf_cli.plot import path_figure
 from fuzzapf_cli.plot.style import GOAL_COLOUR
 from fuzzapf_cli.scenario import load_scenario, resolve_scenario
 
@@ -31,10 +31,10 @@ MAX_COVERED = 0.005  # share of a path's (or a panel's) points a box may hide
 
 
 @pytest.fixture(scope="module", params=list(SCENES))
-def scene(request: pytest.FixtureRequest) -> tuple[str, list[PlotRun], Any]:
+def scene(request: pytest.FixtureRequest) -> tuple[str, list[Run], Any]:
     name, planners, kw = SCENES[request.param]
     scn = load_scenario(resolve_scenario(name))
-    runs = [PlotRun.from_run(simulate(scn, p)) for p in planners]
+    runs = [simulate(scn, p) for p in planners]
     fig = path_figure(runs, **kw)
     fig.canvas.draw()
     return request.param, runs, fig
@@ -77,7 +77,7 @@ def _path_axes(fig: Any) -> list[Any]:
     return [main, *(c for c in main.child_axes if c.get_aspect() == 1.0)]
 
 
-def test_no_two_labels_or_legends_overlap(scene: tuple[str, list[PlotRun], Any]) -> None:
+def test_no_two_labels_or_legends_overlap(scene: tuple[str, list[Run], Any]) -> None:
     name, _, fig = scene
     boxes = _boxes(fig)
     assert len(boxes) >= 2, name
@@ -86,7 +86,7 @@ def test_no_two_labels_or_legends_overlap(scene: tuple[str, list[PlotRun], Any])
             assert not _overlap(a, b), f"{name}: {wa} overlaps {wb}"
 
 
-def test_labels_and_legends_keep_off_the_paths(scene: tuple[str, list[PlotRun], Any]) -> None:
+def test_labels_and_legends_keep_off_the_paths(scene: tuple[str, list[Run], Any]) -> None:
     name, runs, fig = scene
     boxes = _boxes(fig)
     for ax in _path_axes(fig):
@@ -100,7 +100,7 @@ def test_labels_and_legends_keep_off_the_paths(scene: tuple[str, list[PlotRun], 
                     f"{name}: {what} hides {hidden} of {len(pts)} points of {run.planner}")
 
 
-def test_panel_legends_keep_off_the_series(scene: tuple[str, list[PlotRun], Any]) -> None:
+def test_panel_legends_keep_off_the_series(scene: tuple[str, list[Run], Any]) -> None:
     name, _, fig = scene
     r = fig.canvas.get_renderer()
     for ax in fig.axes[1:]:
@@ -119,7 +119,7 @@ def test_panel_legends_keep_off_the_series(scene: tuple[str, list[PlotRun], Any]
 
 
 def test_goal_and_end_markers_are_uncovered_and_visible(
-        scene: tuple[str, list[PlotRun], Any]) -> None:
+        scene: tuple[str, list[Run], Any]) -> None:
     name, runs, fig = scene
     ax = fig.axes[0]
     px = fig.dpi / 72
@@ -168,7 +168,7 @@ def _marker_alone(line: Any, dpi: float) -> tuple[Any, np.ndarray]:
     return fig, ax.transData.transform((0, 0))
 
 
-def test_field_colour_bar_sits_beside_its_axes(scene: tuple[str, list[PlotRun], Any]) -> None:
+def test_field_colour_bar_sits_beside_its_axes(scene: tuple[str, list[Run], Any]) -> None:
     name, _, fig = scene
     ax = fig.axes[0]
     bars = [c for c in ax.child_axes if c.get_label() == "<colorbar>"]
@@ -187,7 +187,7 @@ def test_field_colour_bar_sits_beside_its_axes(scene: tuple[str, list[PlotRun], 
         assert not _overlap(bar, box), f"{name}: {label} covers the colour bar"
 
 
-def test_obstacle_names_sit_next_to_their_bodies(scene: tuple[str, list[PlotRun], Any]) -> None:
+def test_obstacle_names_sit_next_to_their_bodies(scene: tuple[str, list[Run], Any]) -> None:
     """A name touches its body's box grown by the influence, give or take a line of text,
     whatever the shape: a long wall's name is not half a wall's length away."""
     name, runs, fig = scene
@@ -229,7 +229,7 @@ def test_the_gif_legend_keeps_off_the_whole_paths(name: str, tmp_path: Path,
         return real(fig, *args, **kwargs)
 
     monkeypatch.setattr(plot_gif, "_write_gif", spy)
-    run = PlotRun.from_run(simulate(load_scenario(resolve_scenario(name)), "fuzzy"))
+    run = simulate(load_scenario(resolve_scenario(name)), "fuzzy")
     animate_runs([run], tmp_path / "a.gif", stride=200)
     fig = seen["fig"]
     ax = fig.axes[0]

@@ -15,7 +15,7 @@ from PIL import Image
 
 from fuzzapf_cli import geometry
 from fuzzapf_cli.engine import simulate
-from fuzzapf_cli.plot import PlotRun, animate_runs, path_figure
+from fuzzapf_cli.plot import animate_runs, path_figure
 from fuzzapf_cli.plot import gif as plot_gif
 from fuzzapf_cli.plot.style import OBSTACLE_PALETTE
 from fuzzapf_cli.scenario import parse_scenario
@@ -92,7 +92,7 @@ def test_a_shape_registered_in_a_test_is_drawn_and_moved(hexagon_world, captured
                        "influence": 3}],
         "planner": {"kind": "fuzzy"},
     })
-    run = PlotRun.from_run(simulate(scn))
+    run = simulate(scn)
     rec = run.record
     fig = path_figure([run], panels=())
     drawn = _hexagons(fig.axes[0])
@@ -122,7 +122,7 @@ planner: {kind: fuzzy}
 
 def test_a_moving_polygon_is_where_the_log_says_in_each_gif_frame(captured,
                                                                   tmp_path: Path) -> None:
-    run = PlotRun.from_run(simulate(parse_scenario(MOVING_RECTANGLE)))
+    run = simulate(parse_scenario(MOVING_RECTANGLE))
     rec = run.record
     out = animate_runs([run], tmp_path / "cart.gif", stride=5)
     fig, frames = captured["fig"], captured["frames"]

@@ -132,5 +132,5 @@ def test_an_interrupted_stream_hands_on_every_step_and_carries_the_run_so_far(tm
     from fuzzapf_cli.log import read_log
 
     back = read_log(log)
-    assert len(back.record) == 1235 and back.metrics["outcome"] == "interrupted"
+    assert len(back.record) == 1235 and back.metrics.outcome == "interrupted"
     assert not (tmp_path / "never.mcap").exists()

@@ -112,7 +112,7 @@ def test_map_scenario_runs_logs_and_plots(cli, tmp_path: Path) -> None:
     assert grid["column_count"] == 384 and grid["cell_size"]["x"] == pytest.approx(0.5)
     assert grid["pose"]["position"]["x"] == pytest.approx(-100.0)
     back = fzlog.read_log(out)
-    assert back.scenario().obstacles[-1].kind == "map"
+    assert back.scenario.obstacles[-1].kind == "map"
     np.testing.assert_array_equal(back.record.robot, run.record.robot)
     result = cli("plot", out, "-o", tmp_path / "r.png")
     assert result.exit_code == 0, result.stdout
@@ -133,7 +133,7 @@ def test_a_moved_log_still_has_its_map(cli, tmp_path: Path) -> None:
     moved.parent.mkdir()
     shutil.move(out, moved)
     (tmp_path / "a" / "m" / "map.pgm").write_bytes(b"P5\n3 3\n255\n" + bytes(9))  # edited
-    back = fzlog.read_log(moved).scenario()
+    back = fzlog.read_log(moved).scenario
     grid, want = back.obstacles[-1].shape(), scn.obstacles[-1].shape()
     np.testing.assert_array_equal(grid.cells, want.cells)
     assert grid.resolution == want.resolution
@@ -141,7 +141,7 @@ def test_a_moved_log_still_has_its_map(cli, tmp_path: Path) -> None:
     shutil.rmtree(tmp_path / "a")  # deleted
     result = cli("plot", moved, "-o", tmp_path / "r.png")
     assert result.exit_code == 0, result.stdout
-    assert fzlog.read_log(moved).scenario().obstacles[-1].shape().cells.shape == (384, 384)
+    assert fzlog.read_log(moved).scenario.obstacles[-1].shape().cells.shape == (384, 384)
 
 
 def test_log_shows_each_wall_and_polygon_influence_boundary(tmp_path: Path) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from fuzzapf_cli.engine import simulate
-from fuzzapf_cli.plot import PlotRun, plot_fuzzy_surfaces, plot_runs
+from fuzzapf_cli.plot import plot_fuzzy_surfaces, plot_runs
 from fuzzapf_cli.scenario import load_scenario, resolve_scenario
 
 HERE = Path(__file__).resolve().parent
@@ -18,9 +18,9 @@ HERE = Path(__file__).resolve().parent
 
 def main() -> None:
     scn = load_scenario(resolve_scenario("fig4_goal_near_obstacle"))
-    runs = [PlotRun.from_run(simulate(scn, p)) for p in ("traditional", "fuzzy")]
+    runs = [simulate(scn, p) for p in ("traditional", "fuzzy")]
     tb3 = load_scenario(resolve_scenario("turtlebot3_world"))
-    map_runs = [PlotRun.from_run(simulate(tb3, p)) for p in ("traditional", "fuzzy")]
+    map_runs = [simulate(tb3, p) for p in ("traditional", "fuzzy")]
     written = [
         plot_runs(runs, HERE / "fig4_traditional_vs_fuzzy.png"),
         plot_runs(map_runs, HERE / "turtlebot3_world.png", panels=("clearance",)),

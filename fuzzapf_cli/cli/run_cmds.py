@@ -349,17 +349,17 @@ def compare(
             for ref, scn, name in jobs:
                 if len(scns) > 1:
                     bar.describe(f"{scn.name} · {name}")
+                path = _log_path(scn, name)
                 # streamed to its log unless the overlay figures need the records
-                sink = None if no_log or plot_dir is not None else LogSink(
-                    _log_path(scn, name))
+                sink = None if no_log or plot_dir is not None else LogSink(path)
                 try:
                     result = _simulate(
                         scn, name, _source(ref),
                         where.steps(scn.sim.dt, label=f"{scn.name} · {name}"),
                         None if sink is None else (lambda _label, s=sink: [s]))
-                    where.at = f"writing the log {_log_path(scn, name)}"
+                    where.at = f"writing the log {path}"
                     log = (None if no_log else str(sink.write(result)) if sink is not None
-                           else _write_log(result, _log_path(scn, name)))
+                           else _write_log(result, path))
                 finally:
                     if sink is not None:
                         sink.close()
@@ -384,7 +384,6 @@ def compare(
 
 def _plot_compare(by_scn: dict[str, list[Run]], plot_dir: Path) -> list[Path]:
     with plot_errors():
-        from ..plot import PlotRun, plot_compare_dir
+        from ..plot import plot_compare_dir
 
-        runs = {name: [PlotRun.from_run(r) for r in rs] for name, rs in by_scn.items()}
-        return plot_compare_dir(runs, plot_dir)
+        return plot_compare_dir(by_scn, plot_dir)

@@ -33,7 +33,7 @@ header's library string is ours, JSON keys are sorted, nothing reads the wall cl
 
 from __future__ import annotations
 
-from .reader import LoggedRun, read_log, summarize_log
+from .reader import LogSource, read_log, summarize_log
 from .scene import force_arrow_scale
 from .topics import (
     BLOCK,
@@ -65,7 +65,7 @@ __all__ = [
     "PLANNER_TOPIC",
     "LogError",
     "LogSink",
-    "LoggedRun",
+    "LogSource",
     "force_arrow_scale",
     "path_steps",
     "read_log",

@@ -110,18 +110,21 @@ def compare_runs(a: Mapping[str, np.ndarray], b: Mapping[str, np.ndarray],
 def diff_logs(a: str | Path, b: str | Path, *, rtol: float = RTOL, atol: float = ATOL
               ) -> RunDiff:
     """Compare two fuzzapf logs (LogError if either cannot be read as one)."""
-    from .reader import read_log
+    from .reader import LogSource, read_log
 
     la, lb = read_log(a), read_log(b)
-    diff = compare_runs(la.record.arrays(), lb.record.arrays(),
-                        (str(la.metrics.get("outcome")), str(lb.metrics.get("outcome"))),
-                        rtol=rtol, atol=atol)
-    for what, x, y in (("scenario", la.scenario_name, lb.scenario_name),
+    sa, sb = la.source, lb.source
+    assert isinstance(sa, LogSource) and isinstance(sb, LogSource)
+    diff = compare_runs(la.record.arrays(), lb.record.arrays(),  # type: ignore[union-attr]
+                        (la.metrics.outcome, lb.metrics.outcome), rtol=rtol, atol=atol)
+    # from the logs' metadata, never their parsed scenarios: a log whose scenario no longer
+    # validates still compares
+    for what, x, y in (("scenario", sa.scenario_name, sb.scenario_name),
                        ("planner", la.planner, lb.planner)):
         if x != y:
             diff.notes.append(f"{what}: A {x!r}, B {y!r}")
-    if la.scenario_yaml != lb.scenario_yaml:
+    if sa.scenario_yaml != sb.scenario_yaml:
         diff.notes.append("the logged scenarios differ (settings or defaults changed)")
-    if la.tool_version != lb.tool_version:
-        diff.notes.append(f"written by fuzzapf {la.tool_version} and {lb.tool_version}")
+    if sa.tool_version != sb.tool_version:
+        diff.notes.append(f"written by fuzzapf {sa.tool_version} and {sb.tool_version}")
     return diff

@@ -1,4 +1,4 @@
-"""Reading a fuzzapf MCAP log back: its summary, or the engine's Record exactly."""
+"""Reading a fuzzapf MCAP log back: its summary, or the engine's Run (its Record exactly)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import zstandard
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
-from ..engine import CHANNEL_FIELDS, Record
+from ..engine import CHANNEL_FIELDS, Metrics, Record, Run
 from ..scenario import Scenario, parse_scenario
 from .maps import PREFIX as MAPS_PREFIX
 from .maps import with_logged_maps
@@ -31,17 +31,15 @@ from .topics import (
 )
 
 
-@dataclass
-class LoggedRun:
-    """A log read back: run identity, metrics and the engine's Record."""
+@dataclass(frozen=True, eq=False)
+class LogSource:
+    """The log a run was read from (`Run.source` of `read_log`'s run): the file and what the
+    log holds besides the record and the metrics."""
 
     path: Path
-    scenario_name: str
-    planner: str
+    scenario_name: str  # as the log's metadata names it (no parsing needed)
+    scenario_yaml: str  # the resolved scenario as logged, every default filled in
     metadata: dict[str, dict[str, str]]  # metadata record name -> its key/value pairs
-    metrics: dict[str, Any]
-    scenario_yaml: str
-    record: Record
     topics: dict[str, dict[str, Any]]  # topic -> {"message_count", "schema"}
     tool_version: str = ""
     # Record fields the log lacks: NaN arrays of their shape, or None where Record allows it
@@ -51,7 +49,7 @@ class LoggedRun:
 
     def scenario(self) -> Scenario:
         """The run's scenario, parsed back from the logged YAML (its maps from the log's
-        copies, `log.maps`)."""
+        copies, `log.maps`); a ScenarioError located in `PATH:scenario.yaml`."""
         return parse_scenario(with_logged_maps(self.scenario_yaml, self.maps),
                               f"{self.path}:scenario.yaml")
 
@@ -196,8 +194,10 @@ def _rebuild(kind: Kind, values: list[Any], n: int, k: int) -> np.ndarray:
     return np.array(values, dtype=np.float64).reshape(n, k)
 
 
-def read_log(path: str | Path) -> LoggedRun:
-    """Load a fuzzapf log back into the per-step arrays the engine produced."""
+def read_log(path: str | Path) -> Run:
+    """Load a fuzzapf log back as the engine's `Run`: the per-step arrays the engine
+    produced (fields the log lacks in their own shape), the metrics, the planner's name and
+    the log as its `source` (the scenario is parsed from it on first use)."""
     p = _check_file(path)
     with _opened(p) as (reader, summary, meta):
         ours = meta.get("fuzzapf")
@@ -253,16 +253,22 @@ def read_log(path: str | Path) -> LoggedRun:
         yaml_bytes = attached.get("scenario.yaml")
         text = yaml_bytes.decode() if yaml_bytes is not None else meta.get(
             "scenario", {}).get("yaml", "")
-    return LoggedRun(
+        topics = _topics(summary)
+    try:
+        metrics = Metrics.from_dict(result["metrics"])
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise LogError(f"{p}: its /summary metrics are incomplete ({exc})") from None
+    source = LogSource(
         path=p,
         scenario_name=ours.get("scenario", ""),
-        planner=ours.get("planner", ""),
-        metadata=meta,
-        metrics=result.get("metrics", {}),
         scenario_yaml=text,
-        record=Record(**arrays, channels=channels),
-        topics=_topics(summary),
+        metadata=meta,
+        topics=topics,
         tool_version=ours.get("tool_version", ""),
         missing_fields=tuple(missing),
         maps={k: v for k, v in attached.items() if k.startswith(MAPS_PREFIX)},
     )
+    # the scenario is parsed when first asked for (Run.scenario), so `diff` reads a log
+    # whose scenario no longer validates
+    record = Record(**arrays, channels=channels)
+    return Run(None, ours.get("planner", ""), record, metrics, source)  # type: ignore[arg-type]

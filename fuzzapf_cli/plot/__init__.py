@@ -5,8 +5,8 @@ Every figure is built on a bare :class:`matplotlib.figure.Figure` with an Agg ca
 through pyplot: nothing needs a display, no global figure list fills up, and the caller's
 own matplotlib backend (a notebook's, say) is left alone.
 
-Inputs are :class:`PlotRun` values (scenario + record + metrics + planner name), built from
-an engine ``Run`` (:meth:`PlotRun.from_run`) or from an MCAP log (:func:`load_for_plot`).
+Inputs are engine runs (:class:`fuzzapf_cli.engine.Run`: scenario, record, metrics, planner
+name), from ``simulate`` or read back from an MCAP log (:func:`load_for_plot`).
 Positions are drawn in scenario units with a metre axis alongside; forces are in the
 planner's own units (lengths in ``planner.length_unit``), as the engine records them.
 
@@ -20,7 +20,7 @@ from .entry import plot_compare_dir, plot_runs
 from .field import field_at
 from .gif import animate_runs
 from .path import path_figure
-from .runs import PlotRun, load_for_plot
+from .runs import Run, load_for_plot
 from .style import (
     ANIMATION_SUFFIXES,
     MAX_OBSTACLE_LINES,
@@ -40,7 +40,7 @@ __all__ = [
     "STILL_SUFFIXES",
     "PlotDependencyError",
     "PlotError",
-    "PlotRun",
+    "Run",
     "animate_runs",
     "field_at",
     "fuzzy_surface_figure",

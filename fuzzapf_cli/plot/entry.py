@@ -5,15 +5,15 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
+from ..engine import Run
 from ..scenario import file_stem
 from .canvas import save
 from .gif import animate_runs
 from .path import path_figure
-from .runs import PlotRun
 from .style import ANIMATION_SUFFIXES, PANELS, STILL_SUFFIXES, PlotError
 
 
-def plot_runs(runs: list[PlotRun], out: Path, *, panels: Sequence[str] = PANELS,
+def plot_runs(runs: list[Run], out: Path, *, panels: Sequence[str] = PANELS,
               field: bool = False, at: float | None = None, stride: int = 1,
               progress: Callable[[int, int], None] | None = None,
               dpi: int | None = None) -> Path:
@@ -41,7 +41,7 @@ def plot_runs(runs: list[PlotRun], out: Path, *, panels: Sequence[str] = PANELS,
     return save(fig, out) if dpi is None else save(fig, out, dpi)
 
 
-def plot_compare_dir(runs_by_scenario: Mapping[str, Sequence[PlotRun]], out_dir: Path,
+def plot_compare_dir(runs_by_scenario: Mapping[str, Sequence[Run]], out_dir: Path,
                      *, panels: Sequence[str] = PANELS) -> list[Path]:
     """One overlay figure per scenario: ``out_dir/<scenario>.png``. Returns the paths."""
     out_dir = Path(out_dir)

@@ -11,15 +11,15 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
     from matplotlib.figure import Figure
 
 
+from ..engine import Run
 from .layout import (
     Box,
 )
-from .runs import PlotRun
 from .style import FloatArray
 
 
 def field_at(
-    run: PlotRun, index: int, extent: Box, n: int = 160
+    run: Run, index: int, extent: Box, n: int = 160
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, str]:
     """The planner's potential and force on an n×n grid over `extent`, at record row `index`.
 
@@ -51,7 +51,7 @@ def field_at(
     return X, Y, u.reshape(n, n), f.total.reshape(n, n, 2), what
 
 
-def draw_field(ax: Axes, run: PlotRun, index: int, extent: Box,
+def draw_field(ax: Axes, run: Run, index: int, extent: Box,
                 limits: tuple[float, float] | None = None, n: int = 160) -> tuple[Any, str]:
     """Grey log-scaled contour of the potential plus force-direction arrows.
 

@@ -15,6 +15,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
     from matplotlib.transforms import Affine2D
 
 
+from ..engine import Run
 from ..io_safety import atomic_path
 from .canvas import new_figure, require_mpl
 from .declutter import place_legends, planned_legend
@@ -28,7 +29,7 @@ from .layout import (
     run_colours,
     run_label,
 )
-from .runs import PlotRun
+from .runs import run_name
 from .style import (
     COLLISION_COLOUR,
     FORCE_SERIES,
@@ -43,7 +44,7 @@ from .style import (
 )
 
 
-def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
+def animate_runs(runs: Sequence[Run], out: Path, *, stride: int = 1,
                  fps: int = GIF_FPS, progress: Callable[[int, int], None] | None = None,
                  blit: bool = True, dpi: int | None = None) -> Path:
     """A GIF of the run(s): robot(s) with trail, obstacles with influence, goal, forces.
@@ -147,7 +148,7 @@ def animate_runs(runs: Sequence[PlotRun], out: Path, *, stride: int = 1,
     stamp = ax.text(0.98, 0.02, "", transform=ax.transAxes, ha="right", va="bottom",
                     fontsize=8, family="monospace",  # readable over a map's walls too
                     bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
-    ax.set_title(f"{longest.name} — {' vs '.join(dict.fromkeys(r.planner for r in runs))}",
+    ax.set_title(f"{run_name(longest)} — {' vs '.join(dict.fromkeys(r.planner for r in runs))}",
                  fontsize=9)
 
     for run, trail, _, _ in robots:

@@ -18,7 +18,8 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
     from matplotlib.axes import Axes
 
 
-from .runs import PlotRun
+from ..engine import Run
+from .runs import run_name
 from .style import (
     MAX_OBSTACLE_LINES,
     OBSTACLE_GREY,
@@ -64,19 +65,20 @@ def _world_key(scn: Scenario) -> Any:
             [o.model_dump(exclude={"name"}) for o in scn.obstacles], scn.units)
 
 
-def check_same_world(runs: Sequence[PlotRun]) -> None:
+def check_same_world(runs: Sequence[Run]) -> None:
     # An overlay draws the first run's obstacles and goal: with another world underneath,
     # the other paths would be shown among obstacles they never saw.
     first = _world_key(runs[0].scenario)
     for run in runs[1:]:
         if _world_key(run.scenario) != first:
-            where = f" ({run.source})" if run.source else ""
+            where = f" ({run.source.path})" if run.source else ""
             raise PlotError(
-                f"cannot overlay {run.name}{where} on {runs[0].name}: their start, goal or "
+                f"cannot overlay {run_name(run)}{where} on {run_name(runs[0])}: their start, "
+                "goal or "
                 "obstacles differ; plot them separately")
 
 
-def run_colours(runs: Sequence[PlotRun]) -> list[str]:
+def run_colours(runs: Sequence[Run]) -> list[str]:
     planners = [r.planner for r in runs]
     own = [planner_colour(p) for p in planners]
     if len(set(own)) == len(own) and None not in own:
@@ -84,17 +86,14 @@ def run_colours(runs: Sequence[PlotRun]) -> list[str]:
     return [RUN_PALETTE[i % len(RUN_PALETTE)] for i in range(len(runs))]
 
 
-def run_label(run: PlotRun, with_scenario: bool) -> str:
-    if run.label:
-        return run.label
+def run_label(run: Run, with_scenario: bool) -> str:
     m = run.metrics
-    outcome = run.outcome
-    t = m.get("time_to_goal") if outcome == "reached" else m.get("sim_time")
+    outcome = m.outcome
+    t = m.time_to_goal if outcome == "reached" else m.sim_time
     when = f" in {float(t):g} s" if outcome == "reached" and t is not None else (
         f" at {float(t):g} s" if t is not None else "")
-    length = m.get("path_length")
-    extra = f", path {float(length):.1f} units" if length is not None else ""
-    head = f"{run.name} · " if with_scenario else ""
+    extra = f", path {float(m.path_length):.1f} units"
+    head = f"{run_name(run)} · " if with_scenario else ""
     return f"{head}{run.planner}: {outcome}{when}{extra}"
 
 
@@ -103,7 +102,7 @@ def obstacle_name(scn: Scenario, j: int) -> str:
     return ob.name or f"obstacle {j}"
 
 
-def longest_run(runs: Sequence[PlotRun]) -> PlotRun:
+def longest_run(runs: Sequence[Run]) -> Run:
     return max(runs, key=lambda r: len(r.record))
 
 
@@ -154,7 +153,7 @@ def _padded(box: Box, pad: float, min_ratio: float = 0.3) -> Box:
     return (cx - w / 2 - pad * w, cx + w / 2 + pad * w, cy - h / 2 - pad * h, cy + h / 2 + pad * h)
 
 
-def extent(runs: Sequence[PlotRun], frozen: int | None = None, pad: float = 0.06) -> Box:
+def extent(runs: Sequence[Run], frozen: int | None = None, pad: float = 0.06) -> Box:
     """View limits covering the robot paths, the goal track, and the obstacles (with their
     influence) at the start and at the frozen time.
 
@@ -176,7 +175,7 @@ def extent(runs: Sequence[PlotRun], frozen: int | None = None, pad: float = 0.06
     return _padded(_bbox(pts, reach), pad)
 
 
-def zoom_region(runs: Sequence[PlotRun], view: Box, max_share: float = 0.3) -> Box | None:
+def zoom_region(runs: Sequence[Run], view: Box, max_share: float = 0.3) -> Box | None:
     """Where the robots were within some obstacle's ρ0, if that is a small part of the view.
 
     Those stretches are where the planners differ; at full-path scale they are a few pixels.
@@ -205,12 +204,12 @@ def zoom_region(runs: Sequence[PlotRun], view: Box, max_share: float = 0.3) -> B
     return zoom if span < max_share * view_span else None
 
 
-def static(run: PlotRun) -> bool:
+def static(run: Run) -> bool:
     rec = run.record
     return not any(is_moving(rec.obstacles[:, j]) for j in range(rec.obstacles.shape[1]))
 
 
-def zoom_frozen(run: PlotRun, i: int, view: Box, max_share: float = 0.3) -> Box | None:
+def zoom_frozen(run: Run, i: int, view: Box, max_share: float = 0.3) -> Box | None:
     """For a field over moving obstacles: the robot at row i and the obstacles near it then."""
     rec, scn = run.record, run.scenario
     pts, reach = [rec.robot[i : i + 1]], [scn.robot.radius]
@@ -231,7 +230,7 @@ CORNERS = {  # legend loc -> (x0, y0) of a 0.45 × 0.45 box in axes fraction
 }
 
 
-def corners_by_emptiness(runs: Sequence[PlotRun], view: Box,
+def corners_by_emptiness(runs: Sequence[Run], view: Box,
                           avoid: Box | None = None) -> list[tuple[str, float]]:
     """Axes corners (legend loc, clutter score) from emptiest to fullest, for the legend and
     the zoom inset. The score sums, per drawn track, the share of its points in the corner."""
@@ -266,12 +265,12 @@ def corners_by_emptiness(runs: Sequence[PlotRun], view: Box,
     return [(k, scores[k]) for k in order]
 
 
-def time_index(run: PlotRun, at: float | None) -> int:
+def time_index(run: Run, at: float | None) -> int:
     if at is None:
         return 0
     t = run.record.t
     if at < 0 or at > t[-1] + 1e-9:
-        raise PlotError(f"--at {at:g} s is outside the run of {run.name} · {run.planner} "
+        raise PlotError(f"--at {at:g} s is outside the run of {run_name(run)} · {run.planner} "
                         f"(0 to {t[-1]:g} s)")
     return int(np.abs(t - at).argmin())
 
@@ -284,7 +283,7 @@ def log_if_wide(ax: Axes, values: FloatArray) -> bool:
     return False
 
 
-def obstacle_colours_for(runs: Sequence[PlotRun]) -> list[str]:
+def obstacle_colours_for(runs: Sequence[Run]) -> list[str]:
     """One colour per obstacle: for one run, distinct colours for the obstacles that get
     their own panel lines (`shown_obstacles`) and grey for the rest, so a colour names one
     obstacle; for several runs all grey (the runs own the colours)."""
@@ -296,7 +295,7 @@ def obstacle_colours_for(runs: Sequence[PlotRun]) -> list[str]:
     return out
 
 
-def shown_obstacles(runs: Sequence[PlotRun]) -> tuple[list[int], int]:
+def shown_obstacles(runs: Sequence[Run]) -> tuple[list[int], int]:
     """Obstacles to draw per-obstacle lines for (the closest ones), and how many were left out.
 
     One run tells obstacles apart by colour (MAX_OBSTACLE_LINES of them), several runs by

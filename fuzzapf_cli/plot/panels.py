@@ -12,6 +12,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
     from matplotlib.axes import Axes
 
 
+from ..engine import Run
 from ..planners import Channel
 from .declutter import REFERENCE, planned_legend
 from .layout import (
@@ -19,11 +20,10 @@ from .layout import (
     obstacle_name,
     shown_obstacles,
 )
-from .runs import PlotRun
 from .style import COLLISION_COLOUR, FORCE_SERIES, OBSTACLE_GREY, OBSTACLE_STYLES, WIDE_RANGE
 
 
-def panel_forces(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str]) -> None:
+def panel_forces(ax: Axes, runs: Sequence[Run], colours: Sequence[str]) -> None:
     from matplotlib.lines import Line2D
 
     pairs = [(r, c) for r, c in zip(runs, colours, strict=True) if r.record.f_att is not None]
@@ -75,7 +75,7 @@ def panel_forces(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str]) -> N
                  loc="left")
 
 
-def _per_obstacle(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
+def _per_obstacle(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                   obstacle_colours: Sequence[str], key: str, thick_inside: bool) -> list[Any]:
     """One line per obstacle (and run); bold where the robot is within that obstacle's ρ0.
 
@@ -113,7 +113,7 @@ def _per_obstacle(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
     return handles
 
 
-def panel_commanded_speed(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str]
+def panel_commanded_speed(ax: Axes, runs: Sequence[Run], colours: Sequence[str]
                           ) -> None:
     """|v| the planner commanded per step (its `velocity` channel, m/s)."""
     for run, c in zip(runs, colours, strict=True):
@@ -124,7 +124,7 @@ def panel_commanded_speed(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[s
     ax.set_title("speed the planner commands", fontsize=8, loc="left")
 
 
-def panel_channel(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
+def panel_channel(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                   obstacle_colours: Sequence[str], channel: Channel) -> None:
     """A planner's declared channel over time: per obstacle like the gains, or one line per
     run; runs whose planner does not record it are left out."""
@@ -143,7 +143,7 @@ def panel_channel(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
     ax.set_ylabel(title + unit, fontsize=8)
 
 
-def panel_gain(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
+def panel_gain(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                 obstacle_colours: Sequence[str], key: str, title: str) -> None:
     # no legend here: obstacles keep the colours / styles of the clearance panel's legend
     # (and, for one run, of their circles on the path), and a legend would cover the lines
@@ -152,7 +152,7 @@ def panel_gain(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
     ax.set_title(f"{title} per obstacle (bold: robot within ρ0)", fontsize=8, loc="left")
 
 
-def panel_clearance(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
+def panel_clearance(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                      obstacle_colours: Sequence[str]) -> None:
     from matplotlib.lines import Line2D
     from matplotlib.ticker import FixedLocator, NullLocator, ScalarFormatter
@@ -198,7 +198,7 @@ def no_obstacles(ax: Axes, title: str) -> None:
     ax.set_title(title, fontsize=8, loc="left")
 
 
-def panel_channels(runs: Sequence[PlotRun]) -> list[Any]:
+def panel_channels(runs: Sequence[Run]) -> list[Any]:
     """The channels the `gains` row shows: the per-obstacle ones the first run's planner
     marks for a panel (APF planners: η and K'_v), then, up to two, the per-step ones it
     marks for the trace; none for a planner not registered here."""

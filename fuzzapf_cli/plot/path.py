@@ -13,6 +13,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
     from matplotlib.figure import Figure
 
 
+from ..engine import Run
 from .canvas import new_figure
 from .declutter import Label, declutter
 from .field import draw_field, field_colourbar
@@ -40,14 +41,14 @@ from .panels import (
     panel_forces,
     panel_gain,
 )
-from .runs import PlotRun
+from .runs import end_time, run_name
 from .scene import draw_scene, legend, metre_axes
 from .style import EMPTY_CORNER, PANELS, FloatArray, PlotError
 
 INSET_SIZE = 0.42  # zoom inset, fraction of the path axes
 
 
-def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
+def path_figure(runs: Sequence[Run], *, panels: Sequence[str] = PANELS,
                 field: bool = False, at: float | None = None, zoom: bool = True) -> Figure:
     """The path figure of one run or an overlay of several (same scenario, one colour each).
 
@@ -110,7 +111,7 @@ def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
     legend(ax, runs, colours, is_moving(longest_run(runs).record.goal), field,
             [c for c, score in corners if score <= EMPTY_CORNER], path_h)
     planners = " vs ".join(dict.fromkeys(r.planner for r in runs))
-    title = f"{runs[0].name} — {planners}"
+    title = f"{run_name(runs[0])} — {planners}"
     if field and frozen is not None:
         title += (f"\nfield of {runs[0].planner} at t = {runs[0].record.t[frozen]:g} s "
                   "(arrows: force direction)")
@@ -153,13 +154,13 @@ def path_figure(runs: Sequence[PlotRun], *, panels: Sequence[str] = PANELS,
                 a.set_xlabel("t [s]", fontsize=8)
         first_t = first_t or axes[0]
     if first_t is not None:
-        first_t.set_xlim(0, max(r.end_time for r in runs) or 1.0)
+        first_t.set_xlim(0, max(end_time(r) for r in runs) or 1.0)
     # legends and labels off the data and off each other, measured on the laid-out figure
     declutter(fig, labels)
     return fig
 
 
-def _zoom_inset(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
+def _zoom_inset(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                 obstacle_colours: Sequence[str], frozen: int | None, box: Box, loc: str,
                 field: bool, limits: tuple[float, float] | None) -> list[Label]:
     # Same fractions of the equal-aspect main axes: give the box the view's aspect so the

@@ -1,55 +1,30 @@
-"""The figures' input: one run as :class:`PlotRun`, from an engine run or a log."""
+"""The figures' input: engine runs (`engine.Run`), simulated or read back from a log."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-from ..engine import Record, Run
-from ..scenario import Scenario
+from ..engine import Run
 
 
-@dataclass(frozen=True, eq=False)  # eq would compare numpy arrays: ambiguous
-class PlotRun:
-    """One run as the figures need it. ``label`` overrides the legend entry; ``source`` is
-    the log it came from (for messages)."""
-
-    scenario: Scenario
-    record: Record
-    metrics: Mapping[str, Any]
-    planner: str
-    label: str | None = None
-    source: Path | None = None
-
-    @classmethod
-    def from_run(cls, run: Run, label: str | None = None) -> PlotRun:
-        return cls(run.scenario, run.record, run.metrics.to_dict(), run.planner, label)
-
-    @property
-    def name(self) -> str:
-        return self.scenario.name or (self.source.stem if self.source else "scenario")
-
-    @property
-    def outcome(self) -> str:
-        return str(self.metrics.get("outcome", "?"))
-
-    @property
-    def end_time(self) -> float:
-        return float(self.record.t[-1]) if len(self.record) else 0.0
-
-
-def load_for_plot(path: str | Path) -> PlotRun:
-    """Read an MCAP log written by `fuzzapf run` into a :class:`PlotRun`.
-
-    The scenario is re-parsed from the YAML stored in the log, so radii, influence ranges
-    and planner settings are exactly those of the run.
-    """
+def load_for_plot(path: str | Path) -> Run:
+    """Read an MCAP log written by `fuzzapf run` for the figures: `log.read_log`'s run, its
+    scenario parsed now from the YAML stored in the log (so radii, influence ranges and
+    planner settings are exactly those of the run, and a logged scenario that no longer
+    validates is reported while the logs are read, as a located error)."""
     from ..log import read_log  # the log package pulls in mcap; only needed when reading a file
 
-    path = Path(path)
-    logged = read_log(path)  # LogError (a ValueError) on a missing or damaged file
-    scn = logged.scenario()
-    record = logged.record  # fields the log lacks come as NaN of their own shape
-    return PlotRun(scn, record, dict(logged.metrics), logged.planner, source=path)
+    run = read_log(path)  # LogError (a ValueError) on a missing or damaged file
+    run.scenario  # noqa: B018  (parsed and kept: Run.scenario)
+    return run
+
+
+def run_name(run: Run) -> str:
+    """The run's name in titles and messages: its scenario's, else its log file's stem."""
+    return run.scenario.name or (run.source.path.stem if run.source else "scenario")
+
+
+def end_time(run: Run) -> float:
+    """The time of the run's last recorded step (s)."""
+    rec = run.record
+    return float(rec.t[-1]) if rec is not None and len(rec) else 0.0

@@ -13,6 +13,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
     from matplotlib.axes import Axes
 
 
+from ..engine import Run
 from .declutter import Label, Spot, box_spots, planned_legend, time_stamp_spots
 from .layout import (
     is_backdrop,
@@ -23,7 +24,7 @@ from .layout import (
     obstacle_name,
     run_label,
 )
-from .runs import PlotRun
+from .runs import run_name
 from .style import COLLISION_COLOUR, GOAL_COLOUR, MAX_NAMED, OBSTACLE_GREY, FloatArray
 
 # the goal is drawn above the robot's end square (a run that reaches the goal ends on it),
@@ -42,7 +43,7 @@ def _draw_body(ax: Axes, scn: Scenario, j: int, centre: Sequence[float], colour:
                alpha=0.35 if faint else 1.0, zorder=2)
 
 
-def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
+def draw_scene(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                 obstacle_colours: Sequence[str], frozen: int | None, *,
                 window: tuple[int, int] | None = None, closest: bool = False) -> list[Label]:
     """Obstacles, goal, robot paths and time markers on a path axes.
@@ -152,20 +153,20 @@ def draw_scene(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
         ax.plot(*r[-1], "s", ms=8.5, color=c, mec="black", mew=0.8, zorder=8)
         if frozen is not None and frozen < len(r):
             ax.plot(*r[frozen], "o", ms=7, mfc="white", mec=c, mew=1.8, zorder=9)
-        if run.outcome == "collision":
+        if run.metrics.outcome == "collision":
             ax.plot(*r[-1], "X", ms=12, color=COLLISION_COLOUR, mec="white", mew=0.8,
                     zorder=9)
     ax.plot(*runs[0].record.robot[0], "s", ms=8, mfc="white", mec="black", mew=1.2, zorder=8)
     return names + stamps  # names first: they get the better spots
 
 
-def legend(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
+def legend(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
             moving: bool, field_on: bool, locs: Sequence[str], axes_h: float) -> None:
     """Runs and symbols; inside the first of the corners `locs` that hides no data, or
     below the axes when none is free."""
     from matplotlib.lines import Line2D
 
-    with_scn = len({r.name for r in runs}) > 1
+    with_scn = len({run_name(r) for r in runs}) > 1
     handles: list[Any] = [Line2D([], [], color=c, lw=1.8, label=run_label(r, with_scn))
                           for r, c in zip(runs, colours, strict=True)]
     handles += [
@@ -179,7 +180,7 @@ def legend(ax: Axes, runs: Sequence[PlotRun], colours: Sequence[str],
         Line2D([], [], ls="none", marker="o", ms=3.5, color=OBSTACLE_GREY,
                label="time markers (s)"),
     ]
-    if any(r.outcome == "collision" for r in runs):
+    if any(r.metrics.outcome == "collision" for r in runs):
         handles.append(Line2D([], [], ls="none", marker="X", ms=10, color=COLLISION_COLOUR,
                               label="collision (✕)"))
     if field_on:
