@@ -1393,7 +1393,7 @@ def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: 
     # state: recompute it for all steps in one vectorized call instead of inside the loop.
     obs_seen, goal_seen = seen_velocities(scn, obs_vel, v_goal, m, planner.predicts)
     world = World(x, v, goal, goal_seen, obs, obs_seen, shape, rho0,
-                  np.array([scn.robot.radius * m]), motion=motion or motion_of(scn))
+                  np.array([scn.robot.radius * m]), motion=motion or motion_of(scn), episode=e)
     if breakdown:
         full = planner.forces(world)
         potentials = planner.potentials(world, full)

@@ -101,14 +101,21 @@ def rate_limit(new: FloatArray, old: FloatArray, limit: FloatArray | None,
     return old + np.clip(new - old, -step, step)
 
 
-def unicycle_step(x: FloatArray, heading: FloatArray, v: FloatArray, omega: FloatArray,
-                  dt: float) -> tuple[FloatArray, FloatArray]:
-    """One step of the discrete unicycle with (v, ω) held over dt: the heading turns by ω·dt,
-    then the robot drives v·dt straight along the new heading (the motion model of
-    PythonRobotics' dynamic window approach). The path between samples is the straight
-    segment the engine's swept checks assume, so they stay exact. Returns (x', φ')."""
-    h = wrap_angle(heading + omega * dt)
-    return x + (v * dt)[:, None] * np.stack([np.cos(h), np.sin(h)], axis=-1), h
+def unicycle_step(heading: FloatArray, v: FloatArray, omega: FloatArray, dt: float,
+                  steps: int = 1) -> tuple[FloatArray, FloatArray]:
+    """The discrete unicycle with (v, ω) (...) held for `steps` steps of dt: in each step
+    the heading turns by ω·dt, then the robot drives v·dt straight along the new heading
+    (the motion model of PythonRobotics' dynamic window approach). The path between samples
+    is the straight segment the engine's swept checks assume, so they stay exact.
+
+    Returns the heading after each step, φ_j = wrap(φ + ω·j·dt) (..., N), and the velocity
+    over it, v·(cos φ_j, sin φ_j) (..., N, 2); the step moves the robot by velocity·dt. With
+    `steps` 1 this is the engine's step (`DiffDrive.command`); DWA's (v, ω) prediction
+    takes N steps at once (the heading in closed form: the engine's turn step by step
+    differs from it by rounding only)."""
+    j = dt if steps == 1 else np.arange(1, steps + 1) * dt
+    h = wrap_angle(heading[..., None] + omega[..., None] * j)
+    return h, v[..., None, None] * np.stack([np.cos(h), np.sin(h)], axis=-1)
 
 
 @dataclass
@@ -139,6 +146,9 @@ class Drive:
     heading: FloatArray | None = None  # (E,) for models with a heading
 
     v0: FloatArray  # (E, 2) the robot's initial velocity
+    #: (E,) each row's episode: its index among the run's scenarios (rows drop out with
+    #: `take`), so a planner can tell the episodes of a step apart (`World.episode`)
+    episodes: NDArray[np.intp]
     v_max: FloatArray  # (E,) fastest the robot can move, ever
     window_s: FloatArray  # (E,) shortest no-progress window that cannot cut a manoeuvre
 
@@ -178,6 +188,7 @@ class PointDrive(Drive):
 
     def __init__(self, inp: DriveInputs) -> None:
         speed, cap, accel, v0, window_s = inp.speed, inp.cap, inp.accel, inp.v0, inp.window_s
+        self.episodes = np.arange(len(speed))
         self.speed, self.accel = speed, accel
         self.max_speed = None if np.isinf(cap).all() else cap
         self.speed_one = float(speed[0])
@@ -223,6 +234,7 @@ class PointDrive(Drive):
         return v_new
 
     def take(self, keep: NDArray[np.bool_]) -> None:
+        self.episodes = self.episodes[keep]
         self.speed = self.speed[keep]
         self.speed_one = float(self.speed[0])
         self.accel = None if self.accel is None else self.accel[keep]
@@ -240,6 +252,7 @@ class DiffDrive(Drive):
     def __init__(self, inp: DriveInputs) -> None:
         cfgs = [c for c in inp.cfgs if isinstance(c, DiffDriveConfig)]
         m, speed, v0, window_s = inp.m, inp.speed, inp.v0, inp.window_s
+        self.episodes = np.arange(len(cfgs))
         self.k_heading = np.array([c.k_heading for c in cfgs])
         self.max_omega = np.array([c.max_omega for c in cfgs])
         self.max_v = np.array([math.inf if c.max_v is None else c.max_v for c in cfgs]) * m
@@ -293,9 +306,9 @@ class DiffDrive(Drive):
                                              self.max_omega, cap)
         lin = rate_limit(v_star, self.lin, self.max_accel, dt)
         omega = rate_limit(w_star, self.omega, self.max_alpha, dt)
-        h = wrap_angle(self.heading + omega * dt)
-        self._next = (h, lin, omega)
-        return lin[:, None] * np.stack([np.cos(h), np.sin(h)], axis=-1)
+        h, vel = unicycle_step(self.heading, lin, omega, dt)
+        self._next = (h[:, 0], lin, omega)
+        return vel[:, 0]
 
     def advance(self) -> None:
         assert self._next is not None
@@ -303,8 +316,8 @@ class DiffDrive(Drive):
         self._next = None
 
     def take(self, keep: NDArray[np.bool_]) -> None:
-        for name in ("k_heading", "max_omega", "max_v", "v_cap", "max_accel", "max_alpha",
-                     "heading", "lin", "omega"):
+        for name in ("episodes", "k_heading", "max_omega", "max_v", "v_cap", "max_accel",
+                     "max_alpha", "heading", "lin", "omega"):
             a = getattr(self, name)
             if a is not None:
                 setattr(self, name, a[keep])

@@ -426,6 +426,29 @@ def test_dwa_on_diff_drive_in_lockstep_equals_each_episode_alone():
             np.testing.assert_array_equal(run.record.channels[name], want, err_msg=name)
 
 
+def test_dwa_keeps_each_episodes_own_decisions_when_states_repeat():
+    """Two episodes of one batch in the same state step after step (at rest, turning on
+    the spot at different rates: only the heading, which the record's worlds do not carry,
+    differs) get each its own decisions in the record, not the other's."""
+
+    def turning(max_omega: float) -> Scenario:
+        return Scenario.model_validate({
+            "robot": {"start": [0, 0], "velocity": [0, 0], "kinematics": {
+                **DIFF, "max_omega": max_omega, "heading": math.pi / 2}},
+            "goal": {"position": [30, 0]}, "sim": {"max_steps": 12},
+            # no speed term: facing away, standing still while turning scores best
+            "planner": {"kind": "dwa", "dwa": {"velocity": 0.0}},
+            "obstacles": [{"position": [15, 15]}]})
+
+    scns = [turning(0.6), turning(0.3)]
+    planner = make_planner(scns[0].planner, "dwa")
+    for scn, run in zip(scns, simulate_lockstep(scns, planner), strict=True):
+        assert (run.record.robot[:4] == 0.0).all()  # the shared states: at rest
+        alone = simulate(scn, planner)
+        for name, want in alone.record.channels.items():
+            np.testing.assert_array_equal(run.record.channels[name], want, err_msg=name)
+
+
 @pytest.mark.parametrize("planner", BASELINES)
 def test_baselines_take_current_velocities_whatever_the_prediction_horizon(planner):
     """planner.prediction_horizon is the APF planners' option: ORCA and DWA predict from the

@@ -85,10 +85,13 @@ def test_controller_and_step_laws():
     v, w = heading_control(np.array([[1.0, 0.0]]), np.array([0.3]), np.array([1.0]),
                            np.array([5.0]), np.array([2.0]))
     assert w[0] == pytest.approx(-0.3) and v[0] == pytest.approx(2 * math.cos(0.3))
-    x, h = unicycle_step(np.array([[1.0, 2.0]]), np.array([math.pi - 0.1]), np.array([2.0]),
-                         np.array([0.4]), 0.5)
-    assert h[0] == pytest.approx(-math.pi + 0.1)  # wrapped
-    np.testing.assert_allclose(x[0], [1.0 - math.cos(0.1), 2.0 - math.sin(0.1)])
+    h, vel = unicycle_step(np.array([math.pi - 0.1]), np.array([2.0]), np.array([0.4]), 0.5)
+    assert h[0, 0] == pytest.approx(-math.pi + 0.1)  # turned first, wrapped
+    np.testing.assert_allclose(vel[0, 0] * 0.5, [-math.cos(0.1), -math.sin(0.1)])
+    # held for three steps: the heading turns by ω·dt each step
+    h, vel = unicycle_step(np.array([0.0]), np.array([2.0]), np.array([0.4]), 0.5, steps=3)
+    np.testing.assert_allclose(h[0], [0.2, 0.4, 0.6], rtol=1e-15)
+    np.testing.assert_allclose(vel[0], 2.0 * np.stack([np.cos(h[0]), np.sin(h[0])], axis=-1))
 
 
 def test_the_default_heading_is_along_the_velocity_else_toward_the_goal():

@@ -66,10 +66,24 @@ class World:
     drive: Drive | None = None
     # the robot's limits for planners that command its velocity (`Motion`)
     motion: Motion | None = None
+    # A record's world (rows = one episode's steps): that episode's index among the run's
+    # scenarios, as `Drive.episodes` gives it for each row of a step's world; None elsewhere.
+    episode: int | None = None
 
     def clearance(self) -> tuple[FloatArray, FloatArray]:
         """ρ (..., k), the robot-to-body surface distance, and ∂ρ/∂X (..., k, 2)."""
         return self.shape.distance(self.x[..., None, :] - self.obs_pos, self.robot_radius)
+
+    def state_keys(self) -> list[bytes]:
+        """The bytes of each row's state (robot, its velocity, goal, obstacles, their
+        velocities; one row without a leading row axis): the same for a step's world during
+        a run and for that step's row of the record, so planners key what they decided by
+        them."""
+        n = len(self.x) if self.x.ndim == 2 else 1
+        flat = np.concatenate([np.broadcast_to(a, (n, *a.shape[-tail:])).reshape(n, -1)
+                               for a, tail in ((self.x, 1), (self.v, 1), (self.goal, 1),
+                                               (self.obs_pos, 2), (self.obs_vel, 2))], axis=1)
+        return list(map(bytes, flat))
 
 
 @dataclass(frozen=True, slots=True)

@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import Disc, Shape
+from ..kinematics import unicycle_step
 from .base import Channel, FloatArray, Forces, Motion, Planner, World
 from .registry import register
 
@@ -386,15 +387,12 @@ def arc_window(lin: FloatArray, omega: FloatArray, max_v: FloatArray, max_omega:
 
 def arcs(heading: FloatArray, v: FloatArray, w: FloatArray, dt: float, steps: int
          ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The unicycle's predicted motion with (v, ω) (C, E) held for `steps` steps of dt, as
-    `kinematics.unicycle_step` moves it (turn by ω·dt, then drive v·dt straight): each
-    step's heading (C, E, N), displacement (C, E, N, 2) and the offset from the start at
-    the beginning of each step (C, E, N, 2). The headings are φ + j·ω·dt in closed form
-    (the engine wraps as it goes: the same up to rounding)."""
-    j = np.arange(1, steps + 1) * dt
-    h = heading[:, None] + w[..., None] * j  # (C, E, N)
-    reach = (v * dt)[..., None]
-    step = np.stack([reach * np.cos(h), reach * np.sin(h)], axis=-1)
+    """The unicycle's predicted motion with (v, ω) (C, E) held for `steps` steps of dt,
+    `kinematics.unicycle_step`'s (turn by ω·dt, then drive v·dt straight): each step's
+    heading (C, E, N), displacement (C, E, N, 2) and the offset from the start at the
+    beginning of each step (C, E, N, 2)."""
+    h, vel = unicycle_step(heading, v, w, dt, steps)
+    step = vel * dt
     off = np.cumsum(step, axis=2)
     before = np.concatenate([np.zeros_like(off[:, :, :1]), off[:, :, :-1]], axis=2)
     return h, step, before
@@ -456,8 +454,6 @@ def choose_twist(w: World, *, alpha: float, beta: float, gamma: float, horizon: 
     the direction from the position after one step to the goal| / π (for every sample,
     turning on the spot too) and velocity = v / max_v. The velocity in the decision is the
     one the step will have, v·(cos φ', sin φ') with φ' = wrap(φ + ω·dt); `twist` is (v, ω)."""
-    from ..kinematics import wrap_angle
-
     st, drive = setting, w.drive
     assert drive is not None and st.turn is not None
     single = w.x.ndim == 1
@@ -493,8 +489,7 @@ def choose_twist(w: World, *, alpha: float, beta: float, gamma: float, horizon: 
         return out[0] if single else out
 
     lin, turn = v[best, cols], om[best, cols]
-    after = wrap_angle(drive.heading + turn * dt)  # type: ignore[operator]
-    vel = lin[:, None] * np.stack([np.cos(after), np.sin(after)], axis=-1)
+    vel = unicycle_step(drive.heading, lin, turn, dt)[1][:, 0]  # type: ignore[arg-type]
     gap = None
     if details:  # the chosen arc's predicted gap to every obstacle
         ch_step = step[best, cols].transpose(1, 0, 2)[:, :, None, :]  # (N, E, 1, 2)
@@ -534,11 +529,12 @@ class DwaPlanner(Planner):
     def __init__(self, cfg) -> None:  # type: ignore[no-untyped-def]
         super().__init__(cfg)
         self._key: tuple[object, object, object, tuple[int, ...], Setting] | None = None
-        # the (v, ω) decisions of the current run (its Drive), for the record: rows of
-        # (state bytes -> decisions in step order), since the record's worlds do not carry
-        # the robot's heading and turn rate
+        # the (v, ω) decisions of the current run (its Drive), for the record, since the
+        # record's worlds do not carry the robot's heading and turn rate: per episode and
+        # state (bytes), the decisions in step order (a robot turning on the spot has the
+        # same state step after step; episodes of one batch may share a state)
         self._run: object = None
-        self._decided: dict[bytes, deque[tuple[FloatArray, ...]]] = {}
+        self._decided: dict[tuple[int, bytes], deque[tuple[FloatArray, ...]]] = {}
 
     @property
     def batch_invariant(self) -> bool:
@@ -584,14 +580,16 @@ class DwaPlanner(Planner):
         cols = [np.reshape(a, (n, -1)) for a in (d.velocity, d.heading, d.clearance,
                                                   d.speed, d.objective, d.admissible,
                                                   d.gap, d.rho, d.twist)]
-        for key, *row in zip(_state_keys(w, n), *cols, strict=True):
-            self._decided.setdefault(key, deque()).append(tuple(row))
+        episodes = w.drive.episodes.tolist()  # type: ignore[union-attr]
+        for e, key, *row in zip(episodes, w.state_keys(), *cols, strict=True):
+            self._decided.setdefault((e, key), deque()).append(tuple(row))
 
     def _recall(self, w: World) -> Decision | None:
-        """The kept (v, ω) decisions for a record's rows, None unless every row has one."""
-        if not self._decided or w.drive is not None or w.x.ndim != 2:
+        """The kept (v, ω) decisions for a record's rows (of episode `w.episode`), None
+        unless every row has one."""
+        if not self._decided or w.drive is not None or w.x.ndim != 2 or w.episode is None:
             return None
-        keys = _state_keys(w, len(w.x))
+        keys = [(w.episode, key) for key in w.state_keys()]
         if any(not self._decided.get(key) for key in keys):
             return None
         rows = [self._decided[key].popleft() for key in keys]
@@ -621,15 +619,6 @@ class DwaPlanner(Planner):
             "predicted_gap": d.gap * lu})  # type: ignore[operator]
 
 
-def _state_keys(w: World, n: int) -> list[bytes]:
-    """The bytes of each row's state (robot, velocity, goal, obstacles, their velocities):
-    the same for a step in the run and for its row of the record."""
-    flat = np.concatenate([np.reshape(a, (n, -1)) for a in (
-        w.x, w.v, np.broadcast_to(w.goal, (n, 2)) if n > 1 else w.goal, w.obs_pos,
-        w.obs_vel)], axis=1)
-    return list(map(bytes, flat))
-
-
 def _rows(w: World, start: int, stop: int) -> World:
     """Rows start:stop of a world with a leading row axis (the parameters that have one)."""
     n = len(w.x)
@@ -641,4 +630,4 @@ def _rows(w: World, start: int, stop: int) -> World:
     return World(cut(w.x), cut(w.v), cut(w.goal), cut(w.v_goal), cut(w.obs_pos),
                  cut(w.obs_vel), w.shape, cut(w.rho0), cut(w.robot_radius), w.drive,
                  None if mo is None else Motion(mo.dt, cut(mo.speed), cut(mo.max_speed),
-                                                cut(mo.accel), cut(mo.m)))
+                                                cut(mo.accel), cut(mo.m)), w.episode)

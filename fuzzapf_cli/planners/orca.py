@@ -4,7 +4,8 @@
 van den Berg, Guy, Lin & Manocha, "Reciprocal n-body collision avoidance", Robotics
 Research (ISRR 2009), Springer 2011. The RVO2 library (Apache-2.0) is the authors'
 implementation; `pyrvo` binds it (optional extra `fuzzapf[baselines]`, imported only when an
-ORCA planner is made).
+ORCA planner is made; the binding itself declares no licence: docs/model.md, "Third-party
+licences").
 
 The robot is RVO2 agent 0 with the scenario's radius plus `orca.safety_margin`, the speed
 limit and a preferred velocity toward the goal; every disc obstacle is an agent whose current
@@ -260,17 +261,6 @@ def _setting_key(robot_radius: float, radii: FloatArray, max_speed: float, m: fl
     return np.array([id(solver), robot_radius, max_speed, m, speed, *radii]).tobytes()
 
 
-def _state_key(*arrays: FloatArray) -> bytes:
-    return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)
-
-
-def _state_keys(*arrays: FloatArray) -> list[bytes]:
-    """`_state_key` of every row of arrays with a leading row axis, in one concatenation."""
-    n = len(arrays[0])
-    flat = np.concatenate([np.reshape(a, (n, -1)) for a in arrays], axis=1)
-    return list(map(bytes, flat))
-
-
 def _still(vel: FloatArray, straight: list[int]) -> None:
     """RVO2's polygon obstacles are static: a straight-edged obstacle that moves is an error."""
     moving = [i for i in straight if vel[i].any()]
@@ -346,6 +336,7 @@ class OrcaPlanner(Planner):
         # record are one episode's steps
         per_episode = rows > 1 and np.size(mo.speed) == rows
         keys: list[bytes | None] = [None] * rows
+        states = w.state_keys() if details else None
         if details and rows > 1 and not per_episode and obs.ndim == obs_vel.ndim == 3:
             # a record's rows (one episode): one setting, the hot path's decisions looked up
             # for all rows at once; only the rows it did not decide are asked of RVO2
@@ -356,7 +347,7 @@ class OrcaPlanner(Planner):
             speed, cap = _at(mo.speed, 0), _at(mo.max_speed, 0)
             tag = _setting_key(_at(w.robot_radius, 0), np.asarray(radii[0], dtype=float),
                                speed if math.isinf(cap) else cap, m, speed, solver)
-            keys = [tag + key for key in _state_keys(x, v, goal, obs, obs_vel)]
+            keys = [tag + key for key in w.state_keys()]
         for r in range(rows):
             if keys[r] is not None:
                 hit = self._memo.get(keys[r])  # type: ignore[arg-type]
@@ -370,8 +361,8 @@ class OrcaPlanner(Planner):
             setting = (_at(w.robot_radius, e), np.asarray(radii[r], dtype=float),
                        speed if math.isinf(cap) else cap, m)
             if details and keys[r] is None:
-                hit = self._memo.get(_setting_key(*setting, speed, solver) + _state_key(
-                    x[r], v[r], goal[r], obs[r], obs_vel[r]))
+                hit = self._memo.get(_setting_key(*setting, speed, solver)
+                                     + states[r])  # type: ignore[index]
                 if hit is not None:
                     out[r], lines[r], neigh[r] = hit  # type: ignore[index]
                     continue
@@ -410,10 +401,8 @@ class OrcaPlanner(Planner):
         v = solver.velocity(w.x, w.v, pref, w.obs_pos if every else w.obs_pos[discs],
                             w.obs_vel if every else w.obs_vel[discs])
         # The decision is a pure function of the state: kept for `forces`, which asks for
-        # the same states again when the record is made, instead of asking RVO2 twice
-        # (the key's bytes are `_state_key`'s, in one concatenation).
-        key = np.concatenate((w.x, w.v, w.goal, w.obs_pos.ravel(), w.obs_vel.ravel()))
-        self._memo[tag + key.tobytes()] = (v, *solver.details())
+        # the same states again when the record is made, instead of asking RVO2 twice.
+        self._memo[tag + w.state_keys()[0]] = (v, *solver.details())
         return v
 
     def resultant(self, w: World) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
