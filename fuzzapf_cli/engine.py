@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from . import geometry
 from .errors import FuzzapfError
-from .escapes import MAX_ENGAGEMENTS, Escape, make_escape
+from .escapes import MAX_ENGAGEMENTS, Escape, Sweep, make_escape
 from .kinematics import MODELS, Drive, DriveInputs, wrap_angle
 from .planners import Motion, Planner, World, make_planner
 from .scenario import Scenario
@@ -961,10 +961,28 @@ class _EscapeState:
             esc = make_escape(self.name, self.seeds[e], n)  # type: ignore[arg-type]
             if clear is None:
                 clear = s.world.clearance()  # type: ignore[union-attr]
-            esc.engage(*self._view(eps, s, clear, row))
+            esc.start(*self._view(eps, s, clear, row))
             self.active[e] = esc
             det.best_step[row] = step  # a fresh window from here
         det.stuck_due = int((det.best_step + eps.window).min())
+
+    def _sweep(self, eps: Episodes, s: State, row: int) -> Sweep:
+        """The escape guard's view of one episode's next step: displacements (m, 2) of the
+        robot -> the smallest ρ per obstacle along each (m, k), the obstacles moving as
+        they will in the step (the swept check of phase 4a)."""
+        if eps.one is not None:
+            shape, radius = eps.one[1], eps.one[3]
+        else:
+            shape, radius = eps.shape.take_episodes(row), float(eps.robot_radius[row])
+        rel, obs_step = s.x[row] - s.obs[row], s.obs_step[row]
+
+        def sweep(disp: FloatArray) -> FloatArray:
+            m = len(disp)
+            gap, _ = shape.swept_gap(np.broadcast_to(rel, (m, *rel.shape)),
+                                     disp[:, None, :] - obs_step, radius)
+            return gap
+
+        return sweep
 
     def steer(self, planner: Planner, eps: Episodes, s: State, live: IntArray,
               total: FloatArray) -> FloatArray:
@@ -984,7 +1002,8 @@ class _EscapeState:
                 goals[row] = g
                 return planner.resultant(replace(w, goal=goals))[0][row]  # type: ignore[arg-type]
 
-            d = esc.command(x, goal, rho, n_hat, rho0, toward)
+            d = esc.steer(x, goal, rho, n_hat, rho0, toward, self._sweep(eps, s, row),
+                          float(eps.drive.v_max[row]) * eps.dt)
             if d is None:
                 del self.active[e]
             elif eps.one is not None:  # one episode: the resultant has no episode axis

@@ -10,6 +10,13 @@ the scenario schema, `--planner fuzzy+wall_follow` and `compare` ask `escape_nam
 A strategy instance serves one episode for one engagement: `engage` sees the world where the
 robot got stuck, `command` returns a unit direction per step (or None to hand back). Lengths
 are in force-law units; `rho`, `n_hat`, `rho0` are per obstacle, (k,) and (k, 2).
+
+Every direction passes the guard (`safe_direction`) before the robot moves: the direction
+nearest the strategy's whose step moves the robot into no body within its influence — per
+body, not only the nearest one, checked on the step itself (the swept clearance of the
+world's shapes), so a corner of two walls, a concave polygon or a map (one body, many
+walls) cannot ratchet the robot into a wall. A strategy says how close it may come back
+(`Escape.guard`).
 """
 
 from __future__ import annotations
@@ -24,6 +31,8 @@ from numpy.typing import NDArray
 from .registry import Registry
 
 FloatArray = NDArray[np.float64]
+#: the swept clearance of a step: displacements (m, 2) -> the smallest ρ along each (m, k)
+Sweep = Callable[[FloatArray], FloatArray]
 #: how often one episode may engage an escape before it is stuck for good
 MAX_ENGAGEMENTS = 5
 
@@ -50,13 +59,86 @@ def _left(v: FloatArray) -> FloatArray:
     return np.array([-v[1], v[0]])
 
 
+#: directions the guard tries around the wanted one when that one is refused (every 2.5°)
+RING = 144
+
+
+def safe_direction(want: FloatArray, rho: FloatArray, n_hat: FloatArray, rho0: FloatArray,
+                   sweep: Sweep, step: float, floor: float | None = None
+                   ) -> FloatArray | None:
+    """The unit direction nearest `want` (largest cosine) whose step of length `step`
+    moves the robot into no body within its influence, or None when there is none.
+
+    A direction is safe when along its step (`sweep`: the smallest ρ per body on the way)
+    every body with ρ < ρ0 stays at least min(ρ, `floor`) away (no `floor`: ρ, its
+    clearance now, so no step comes closer to it; a floor lets a strategy come back as
+    close as the floor) and every other body stays clear (ρ > 0). Tried: `want`, its
+    projections off each such body's normal and that body's two tangents (so motion along
+    a wall is exact), then `RING` directions around it. A map or a concave polygon is one
+    body with several walls: checking the step, not the normal, covers all of them.
+    """
+    u = _unit(np.asarray(want, dtype=np.float64))
+    if not u.any():
+        return None
+    near = rho < rho0
+    cands = [u]
+    for n in n_hat[near]:
+        t = _left(n)
+        cands += [_unit(u - min(float(u @ n), 0.0) * n), t, -t]
+    ang = math.atan2(float(u[1]), float(u[0])) + 2 * math.pi / RING * np.arange(1, RING)
+    dirs = np.concatenate([np.array(cands).reshape(-1, 2),
+                           np.stack([np.cos(ang), np.sin(ang)], axis=-1)])
+    dirs = dirs[np.hypot(dirs[:, 0], dirs[:, 1]) > 0.0]
+    keep = rho if floor is None else np.minimum(rho, floor)
+    tol = 1e-9 * (1.0 + float(np.abs(rho[np.isfinite(rho)]).max(initial=0.0)) + step)
+    # the wanted direction alone first: the guard passes it on most steps
+    gap = sweep(dirs[:1] * step)
+    if _passes(gap, near, keep, tol)[0]:
+        return dirs[0]
+    gap = sweep(dirs * step)
+    good = np.flatnonzero(_passes(gap, near, keep, tol))
+    if not good.size:
+        return None
+    cos = dirs[good] @ u
+    return dirs[good[int(np.argmax(cos))]]
+
+
+def _passes(gap: FloatArray, near: FloatArray, keep: FloatArray, tol: float) -> FloatArray:
+    """Which steps (m,) keep each body's swept clearance `gap` (m, k) where the guard
+    wants it: ≥ `keep` − tol for the bodies `near` (within their influence), > 0 else."""
+    return np.all(np.where(near, gap >= keep - tol, gap > 0.0), axis=-1)
+
+
 class Escape:
     """One engagement of a strategy in one episode."""
 
     name: ClassVar[str] = ""
+    #: how close the guard (`safe_direction`) lets the strategy come to a body within its
+    #: influence: "now" — never closer than it is (no step into any body); "engaged" — no
+    #: closer than min(now, the nearest clearance where the robot got stuck), so a strategy
+    #: may close in on a wall it follows, never nearer than it started
+    guard: ClassVar[str] = "now"
 
     def __init__(self, seed: int, engagement: int) -> None:
         self.seed, self.engagement, self.steps = seed, engagement, 0
+        self.floor = math.inf
+
+    def start(self, x: FloatArray, goal: FloatArray, rho: FloatArray, n_hat: FloatArray,
+              rho0: FloatArray) -> None:
+        """The engine's call when the stuck detector fires: note the clearance, `engage`."""
+        self.floor = float(rho.min()) if len(rho) else math.inf
+        self.engage(x, goal, rho, n_hat, rho0)
+
+    def steer(self, x: FloatArray, goal: FloatArray, rho: FloatArray, n_hat: FloatArray,
+              rho0: FloatArray, toward: Callable[[FloatArray], FloatArray], sweep: Sweep,
+              step: float) -> FloatArray | None:
+        """The engine's call each step: `command`, through the guard (`safe_direction`
+        for a step of length `step`); None hands back, also when no direction is safe."""
+        d = self.command(x, goal, rho, n_hat, rho0, toward)
+        if d is None or not len(rho):
+            return d
+        return safe_direction(d, rho, n_hat, rho0, sweep, step,
+                              self.floor if self.guard == "engaged" else None)
 
     def engage(self, x: FloatArray, goal: FloatArray, rho: FloatArray, n_hat: FloatArray,
                rho0: FloatArray) -> None:
@@ -72,6 +154,8 @@ class Escape:
 
 @register_escape("wall_follow")
 class WallFollow(Escape):
+    guard = "engaged"  # its clearance term closes in on the wall it follows
+
     """Boundary following (Lumelsky & Stepanov 1987, the Bug algorithms): move along the
     tangent of the nearest body, on the side that turns toward the goal (left on a tie),
     keeping the clearance it had when it engaged: d = t + clip((ρ_e − ρ)/ρ_e, −1, 1)·n̂."""
@@ -91,6 +175,8 @@ class WallFollow(Escape):
 
 @register_escape("virtual_goal")
 class VirtualGoal(Escape):
+    guard = "engaged"  # the planner's field toward the target passes the trap's walls
+
     """A temporary target beside the trap (after the temporary target points of
     Silva-Contreras & Godoy-Calderon 2024): the planner's own field, attracted to a point
     4·ρ0 of the nearest body to the side of the goal direction away from that body (left
@@ -113,9 +199,10 @@ class VirtualGoal(Escape):
 @register_escape("random_walk")
 class RandomWalk(Escape):
     """Random motions (Barraquand & Latombe 1991, the randomized path planner's escape from
-    local minima): a uniformly random direction, held for a random 20–60 steps, its
-    component into the nearest body removed while inside that body's ρ0. Seeded by the
-    scenario's `sim.seed` and the engagement number, so runs repeat bit for bit."""
+    local minima): a uniformly random direction, held for a random 20–60 steps; the guard
+    turns it off every body within its influence (the nearest safe direction: along a
+    wall, out of a corner). Seeded by the scenario's `sim.seed` and the engagement number,
+    so runs repeat bit for bit."""
 
     def engage(self, x, goal, rho, n_hat, rho0):  # type: ignore[no-untyped-def]
         rng = np.random.default_rng([self.seed, self.engagement])
@@ -125,12 +212,4 @@ class RandomWalk(Escape):
 
     def command(self, x, goal, rho, n_hat, rho0, toward):  # type: ignore[no-untyped-def]
         self.left -= 1
-        if self.left < 0:
-            return None
-        d = self.dir
-        if len(rho):
-            j = int(np.argmin(rho))
-            into = float(d @ n_hat[j])
-            if rho[j] < rho0[j] and into < 0.0:
-                d = d - into * n_hat[j]
-        return _unit(d)
+        return None if self.left < 0 else self.dir

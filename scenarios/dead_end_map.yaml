@@ -11,4 +11,4 @@ goal: {position: [85, 30], tolerance: 1.0}
 map: {yaml: maps/dead_end/map.yaml, influence: 4.0}
 planner: {kind: fuzzy}
 expect: {traditional: stuck, improved: stuck, fuzzy: stuck, fuzzy+wall_follow: reached,
-         fuzzy+virtual_goal: stuck, fuzzy+random_walk: collision, orca: stuck, dwa: stuck}
+         fuzzy+virtual_goal: stuck, fuzzy+random_walk: stuck, orca: stuck, dwa: stuck}

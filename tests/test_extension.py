@@ -247,7 +247,10 @@ def test_a_new_escape_takes_over_when_stuck(side_step, cli):
         "planner: {kind: fuzzy}", f"planner: {{kind: fuzzy, escape: {side_step}}}"), "l.yaml"))
     assert by_key.metrics.outcome == "reached" and SideStep.steered == 40
     v = by_key.record.robot_vel
-    assert ((np.abs(v[:, 0]) < 1e-12) & (v[:, 1] > 0)).sum() == 40  # its direction, its steps
+    # its direction, its steps, except where the escape guard turned it off the upper disc
+    # (escapes.safe_direction: a step within ρ0 may not come closer to any body)
+    up = ((np.abs(v[:, 0]) < 1e-12) & (v[:, 1] > 0)).sum()
+    assert 30 <= up < 40
     by_name = simulate(parse_scenario(text, "l.yaml"), f"fuzzy+{side_step}")
     np.testing.assert_array_equal(by_name.record.robot, by_key.record.robot)
     scn = parse_scenario(text.replace("fuzzy+wall_follow: reached",

@@ -1,0 +1,130 @@
+"""Local-minimum escapes (fuzzapf_cli/escapes.py): the guard that keeps every escape step out
+of every body within its influence, in corners of walls, concave polygons and maps."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fuzzapf_cli import escapes
+from fuzzapf_cli.engine import simulate
+from fuzzapf_cli.geometry import base as gb
+from fuzzapf_cli.geometry import grid as gg
+from fuzzapf_cli.geometry import polygon as gp
+from fuzzapf_cli.scenario import bundled_scenarios, load_scenario
+
+RADIUS = 0.3  # the robot's
+
+
+def _corner(kind: str, opening: float, turn: float) -> gb.Shape:
+    """Two 6-unit walls meeting at the origin, `opening` rad apart, the wedge's axis at
+    angle `turn`: two segments (two bodies), one polyline (one body with a concave
+    corner), or an occupancy grid of that polyline (a map: one ρ for both walls)."""
+    a1, a2 = turn - opening / 2, turn + opening / 2
+    p1 = 6.0 * np.array([math.cos(a1), math.sin(a1)])
+    p2 = 6.0 * np.array([math.cos(a2), math.sin(a2)])
+    o = np.zeros(2)
+    if kind == "segments":
+        return gb.stack([gp.Polygon.from_vertices(np.array([o, p1]), False),
+                         gp.Polygon.from_vertices(np.array([o, p2]), False)])
+    if kind == "polyline":
+        return gp.Polygon.from_vertices(np.array([p1, o, p2]), False)
+    res = 0.1
+    xs = (np.arange(160) + 0.5) * res - 8.0
+    cx, cy = np.meshgrid(xs, xs)
+    pts = np.stack([cx, cy], axis=-1)[..., None, :]
+    rho, _ = gp.Polygon.from_vertices(np.array([p1, o, p2]), False).clearance(pts)
+    cells = np.where(rho[..., 0] <= res * 0.75, 100, 0).astype(np.int8)
+    return gg.Grid.from_cells(cells, res, (-8.0, -8.0), unknown_occupied=False)
+
+
+def _sweep(shape: gb.Shape, rel: np.ndarray) -> escapes.Sweep:
+    def sweep(disp: np.ndarray) -> np.ndarray:
+        m = len(disp)
+        gap, _ = shape.swept_gap(np.broadcast_to(rel, (m, *rel.shape)),
+                                 np.broadcast_to(disp[:, None, :], (m, *rel.shape)), RADIUS)
+        return gap
+    return sweep
+
+
+@settings(max_examples=150, deadline=None)
+@given(kind=st.sampled_from(["segments", "polyline", "map"]),
+       opening=st.floats(0.35, 2.8), turn=st.floats(-math.pi, math.pi),
+       depth=st.floats(0.0, 1.0), across=st.floats(-1.0, 1.0),
+       want=st.floats(-math.pi, math.pi), rho0=st.floats(0.5, 4.0),
+       step=st.floats(0.05, 0.6), floor=st.one_of(st.none(), st.floats(0.0, 2.0)))
+def test_an_escape_step_never_moves_into_a_body_within_its_influence(
+        kind, opening, turn, depth, across, want, rho0, step, floor) -> None:
+    """In a random corner (two walls, one concave polyline, or a map of it), from a random
+    point inside it with clearance, whatever direction a strategy wants: the guard's
+    direction keeps every body within ρ0 at least min(its clearance, the floor) away all
+    along the step (checked on 65 samples of the step, not by the swept gap the guard
+    used), so it never reaches the contact margin ρ = 0."""
+    shape = _corner(kind, opening, turn)
+    r = 0.5 + 3.5 * depth
+    a = turn + across * opening / 2
+    x = r * np.array([math.cos(a), math.sin(a)])
+    k = len(shape)
+    rel = np.broadcast_to(x, (k, 2)) - np.zeros((k, 2))
+    rho, n_hat = shape.distance(rel, RADIUS)
+    if not rho.min() > 0.05:
+        return  # not a free position
+    r0 = np.full(k, rho0)
+    u = escapes.safe_direction(np.array([math.cos(want), math.sin(want)]), rho, n_hat, r0,
+                               _sweep(shape, rel), step, floor)
+    if u is None:
+        return
+    assert math.isclose(math.hypot(*u), 1.0)
+    t = np.linspace(0.0, 1.0, 65)[:, None, None]
+    along, _ = shape.clearance(rel[None] + t * step * u, RADIUS)
+    keep = rho if floor is None else np.minimum(rho, floor)
+    tol = 1e-6
+    near = rho < r0
+    assert (along[:, near] >= keep[near] - tol).all()
+    assert (along > 0.0).all()
+
+
+def test_the_nearest_normal_alone_ratchets_into_a_corner() -> None:
+    """The flaw the guard fixes: in a 90° corner, projecting out only the nearest wall's
+    normal leaves motion along it into the other wall; the guard's direction does not
+    come closer to either."""
+    shape = _corner("segments", math.pi / 2, 0.0)
+    x = np.array([1.0, 0.25])  # near the lower wall (direction −45°), the upper one in reach
+    rel = np.broadcast_to(x, (2, 2)).copy()
+    rho, n_hat = shape.distance(rel, RADIUS)
+    want = -x / math.hypot(*x)  # straight into the corner
+    j = int(np.argmin(rho))
+    old = want - min(float(want @ n_hat[j]), 0.0) * n_hat[j]
+    old /= math.hypot(*old)
+    after_old, _ = shape.clearance(rel + 0.5 * old, RADIUS)
+    assert after_old[1 - j] < rho[1 - j]  # into the other wall
+    u = escapes.safe_direction(want, rho, n_hat, np.full(2, 3.0), _sweep(shape, rel), 0.5)
+    assert u is not None
+    after, _ = shape.clearance(rel + 0.5 * u, RADIUS)
+    assert (after >= rho - 1e-9).all()
+
+
+def test_no_safe_direction_hands_back() -> None:
+    """Between two walls closing in on both sides and behind, every step comes closer to
+    some body: the guard gives None and the strategy hands back to the planner."""
+    shape = gb.stack([gp.Polygon.from_vertices(np.array(v, dtype=float), False) for v in (
+        [[-2, -1], [2, -1]], [[-2, 1], [2, 1]], [[-1, -2], [-1, 2]], [[1, -2], [1, 2]])])
+    rel = np.zeros((4, 2))
+    rho, n_hat = shape.distance(rel, RADIUS)
+    # a box of four walls round the robot: no way out without coming closer to one
+    assert escapes.safe_direction(np.array([1.0, 0.0]), rho, n_hat, np.full(4, 3.0),
+                                  _sweep(shape, rel), 0.3) is None
+
+
+def test_random_walk_no_longer_collides_in_the_dead_end_map() -> None:
+    """In the map dead_end_map (one ρ for all its walls) the nearest-normal rule drove the
+    robot into the alcove's wall (seed 0: collision at step 459, min clearance −0.15);
+    guarded, no seed collides and the clearance stays above the robot's own radius."""
+    base = load_scenario(bundled_scenarios()["dead_end_map"])
+    for seed in range(6):
+        scn = base.model_copy(update={"sim": base.sim.model_copy(update={"seed": seed})})
+        m = simulate(scn, "fuzzy+random_walk").metrics
+        assert m.outcome != "collision" and m.min_clearance > scn.robot.radius, (seed, m)
