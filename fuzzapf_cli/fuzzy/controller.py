@@ -308,6 +308,7 @@ class Controller:
         fast = all(o.fast for o in self._outputs)
         widest = max(o.chunk_sets for o in self._outputs)
         self._chunk = _CHUNK if fast else max(1, _DENSE_SAMPLES // (widest * self.resolution))
+        self._compiled: _Compiled | None = None  # set by the next line where it applies
         plain = self._plain_min_max_centroid()
         if plain is None and len(self._outputs) == 1:
             plain = lambda flat: self._run(flat)[0]  # noqa: E731
@@ -324,12 +325,18 @@ class Controller:
 
     # ------------------------------------------------------------------ evaluation
 
-    def evaluate(self, *inputs: ArrayLike) -> FloatArray | np.float64:
+    def evaluate(self, *inputs: ArrayLike, compiled: bool = False) -> FloatArray | np.float64:
         """Crisp outputs for the inputs in order (e.g. ``evaluate(d, theta)``).
 
         Arrays of equal (or broadcastable) shape give an array of that shape, with a trailing
         axis of one value per output when the system has several; scalars give a numpy float64
         (or a 1-d array of the outputs).
+
+        `compiled`: a batch of at least `KERNEL_MIN` points may run through the compiled
+        kernel (`fuzzy.kernel`, with numba installed: the ``fast`` extra) where the system is
+        one it covers (the paper's kind); the same bits either way. For callers that evaluate
+        large batches many times (the planners in lockstep): the first such call imports
+        numba (~0.4 s).
         """
         n = self._n_in
         if len(inputs) != n:
@@ -353,6 +360,9 @@ class Controller:
         step = self._chunk
         if self._single is not None:  # one output: the paper's controllers' path
             run = self._single
+            if compiled and k >= KERNEL_MIN and self._compiled is not None \
+                    and self._compiled.ready():
+                run = self._compiled
             if k <= step:
                 res = run(flat)
             else:
@@ -409,14 +419,19 @@ class Controller:
             return reduceat(fire if sel is None else fire[sel], starts, axis=0)
 
         rule_of = np.arange(cols[0].size) if sel is None else np.arange(cols[0].size)[sel]
-        factored = few = None
+        factored = few = compiled = None
         if len(mfs) == 2 and norm in (np.minimum, np.maximum):
             ends = [*starts[1:].tolist(), rule_of.size]
             segments = [[(int(cols[0][r]), int(cols[1][r])) for r in rule_of[a:b]]
                         for a, b in zip(starts.tolist(), ends, strict=True)]
-            factored = _factor_rules(segments, norm)
+            plan = _factor_plan(segments)
+            factored = _factor_rules(plan, norm)
             if norm is np.minimum and cake is not None:
-                few = _few_points(segments, cake, fallback)
+                few = _few_points(plan, cake, fallback)
+                compiled = _Compiled(mfs, cols[0][rule_of], cols[1][rule_of],
+                                     np.array([*starts.tolist(), rule_of.size]), cake,
+                                     fallback)
+        self._compiled = compiled
 
         def run(flat: list[FloatArray]) -> FloatArray:
             if few is not None and flat[0].shape[0] <= cake.SCALAR_MAX:  # type: ignore[union-attr]
@@ -542,6 +557,49 @@ class Controller:
         return f"Controller(({ins}) -> {outs}, resolution={self.resolution})"
 
 
+class _Compiled:
+    """The paper's path (two inputs, plain AND = min rules, min–max layer-cake centroid) as
+    `fuzzy.kernel`'s compiled loop over the points, from numpy's memberships. The kernel
+    module, hence numba, is imported on the first call of `ready`; without numba, `ready`
+    is False and the numpy path runs."""
+
+    __slots__ = ("_args", "_fallback", "_mfs")
+
+    def __init__(self, mfs: tuple[Memberships, ...], col_a: IntArray, col_b: IntArray,
+                 seg: IntArray, cake: LayerCake, fallback: float) -> None:
+        self._mfs = mfs
+        self._fallback = float(fallback)
+        self._args = (*(np.ascontiguousarray(x, dtype=np.int64) for x in (col_a, col_b, seg)),
+                      *cake.tables)
+
+    @staticmethod
+    def ready() -> bool:
+        return _kernel() is not None
+
+    def __call__(self, flat: list[FloatArray]) -> FloatArray:
+        a = np.ascontiguousarray(self._mfs[0](flat[0]))
+        b = np.ascontiguousarray(self._mfs[1](flat[1]))
+        out = np.empty(a.shape[0], dtype=np.float64)
+        _kernel().min_max_centroid(a, b, *self._args, self._fallback, out)  # type: ignore[union-attr]
+        return out
+
+
+#: `evaluate(..., compiled=True)` runs the compiled kernel from this many points on (fewer:
+#: numba's call costs more than it saves).
+KERNEL_MIN = 512
+_KERNEL: list[Any] = []  # [the fuzzy.kernel module, or None without numba], once looked up
+
+
+def _kernel() -> Any:
+    if not _KERNEL:
+        try:
+            from . import kernel
+        except ImportError:  # numba not installed: the numpy path
+            kernel = None  # type: ignore[assignment]
+        _KERNEL.append(kernel)
+    return _KERNEL[0]
+
+
 def _rows(mu: FloatArray) -> FloatArray:
     """(k, n) memberships as (n, k) rows: contiguous, so gathering rules' rows is a copy of
     contiguous memory (several times faster than gathering columns)."""
@@ -591,8 +649,10 @@ def _segment_sums(f: FloatArray, starts: IntArray) -> list[FloatArray]:
     return [_ordered_sum(f[a:b]) for a, b in zip(starts.tolist(), ends, strict=True)]
 
 
-def _factor_plan(segments: list[list[tuple[int, int]]],
-                 ) -> list[tuple[int, tuple[tuple[int, tuple[int, ...]], ...]]]:
+_Plan = list[tuple[int, tuple[tuple[int, tuple[int, ...]], ...]]]
+
+
+def _factor_plan(segments: list[list[tuple[int, int]]]) -> _Plan:
     """Per set: (side, ((outer row, inner rows), ...)) grouping its rules' (i, j) pairs by
     input `side` (the one that takes fewer operations)."""
     plan = []
@@ -610,17 +670,16 @@ def _factor_plan(segments: list[list[tuple[int, int]]],
     return plan
 
 
-def _factor_rules(segments: list[list[tuple[int, int]]],
-                  norm: Callable[[FloatArray, FloatArray], FloatArray],
+def _factor_rules(plan: _Plan, norm: Callable[[FloatArray, FloatArray], FloatArray],
                   ) -> Callable[[FloatArray, FloatArray], list[FloatArray]]:
     """Strength of each set from two inputs' (sets, k) membership rows, for rules given per
-    set as (row of input 0, row of input 1) pairs: max over the rules of norm(a_i, b_j),
-    computed as max_i norm(a_i, max_j b_j) (or grouped by j, whichever takes fewer calls).
+    set as (row of input 0, row of input 1) pairs and grouped by `_factor_plan`: max over
+    the rules of norm(a_i, b_j), computed as max_i norm(a_i, max_j b_j) (or grouped by j,
+    whichever takes fewer calls).
 
     Exact, bit for bit, for norm min or max: min(a, max(b1, b2)) = max(min(a, b1),
     min(a, b2)) for all reals (they only select), and NaN propagates either way. (Not for
     prod: a membership may be negative, e.g. a dsigmf.)"""
-    plan = _factor_plan(segments)
     maximum = np.maximum
 
     def strengths(a: FloatArray, b: FloatArray) -> list[FloatArray]:
@@ -645,7 +704,7 @@ def _factor_rules(segments: list[list[tuple[int, int]]],
     return strengths
 
 
-def _few_points(segments: list[list[tuple[int, int]]], cake: LayerCake, fallback: float,
+def _few_points(plan: _Plan, cake: LayerCake, fallback: float,
                 ) -> Callable[[FloatArray, FloatArray], FloatArray]:
     """The paper's path for a few points in Python floats: set strengths max over the rules
     of min(a_i, b_j) (min and max select, so the same values as the rows), the layer cake's
@@ -654,7 +713,7 @@ def _few_points(segments: list[list[tuple[int, int]]], cake: LayerCake, fallback
     # itemgetter each (None: a single row)
     plan = [(side, tuple((o, ins[0], itemgetter(*ins) if len(ins) > 1 else None)
                          for o, ins in groups))
-            for side, groups in _factor_plan(segments)]
+            for side, groups in plan]
     point = cake.point
 
     def evaluate(a: FloatArray, b: FloatArray) -> FloatArray:

@@ -34,8 +34,7 @@ class SortedRows:
     (any rank then; the callers' arithmetic turns it into NaN).
     """
 
-    __slots__ = ("_b0", "_count", "_first", "_last", "_n", "_nb", "_rows", "_shift",
-                 "_steps")
+    __slots__ = ("_b0", "_below", "_n", "_nb", "_rows", "_shift", "_steps")
 
     #: Budget of bucket-table entries (int32), over all rows.
     MAX_BUCKETS = 1 << 18
@@ -61,21 +60,28 @@ class SortedRows:
         below[:, nb] = n
         # row i's values then a sentinel: row r of a query reads _rows[r * (n + 1) + j]
         self._rows = np.concatenate([rows, np.full((n_rows, 1), np.inf)], axis=1).ravel()
-        self._first = below[:, :nb].ravel().astype(np.int32)  # count below each bucket
-        self._last = below[:, 1:].ravel().astype(np.int32)  # ... and below the next one
+        # row r, bucket b: the count below it at _below[r * (nb + 1) + b], below the next
+        # bucket one further on
+        self._below = below.ravel().astype(np.int32)
         width = int((below[:, 1:] - below[:, :-1]).max(initial=0))
         self._steps = max(0, width - 1).bit_length()  # halvings of the fullest bucket
+
+    @property
+    def tables(self) -> tuple[FloatArray, NDArray[np.int32], int, int, int, int]:
+        """(rows with sentinels, bucket counts, b0, shift, buckets, values per row): what
+        `rank` reads, for the compiled kernel (fuzzy.kernel)."""
+        return self._rows, self._below, self._b0, self._shift, self._nb, self._n
 
     def rank(self, row: IntArray, c: FloatArray) -> IntArray:
         """Number of values of row `row[q]` below `c[q]`, for each query q (c >= 0 or NaN)."""
         c = c + 0.0  # -0.0 -> +0.0: its sign bit would make the bit pattern negative
         b = (c.view(np.int64) - self._b0) >> self._shift
         b = np.minimum(np.maximum(b + 1, 0), self._nb - 1)  # bucket 0: below 2**lo_exp
-        at = row * self._nb + b
-        lo = self._first[at].astype(np.int64)
+        at = row * (self._nb + 1) + b
+        lo = self._below[at].astype(np.int64)
         base = row * (self._n + 1)
         r = lo + (self._rows[base + lo] < c)
-        width = self._last[at] - lo
+        width = self._below[at + 1] - lo
         full = np.flatnonzero(width > 1)
         if full.size:  # lower bound inside the bucket [lo, lo + width)
             cf, bf = c[full], base[full]
@@ -102,8 +108,8 @@ class LayerCake:
     0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
     """
 
-    __slots__ = ("_env_lists", "_qa", "_qm", "_ra", "_rank", "_rm", "_tab_list",
-                 "_u", "_width")
+    __slots__ = ("_at", "_env_lists", "_qa", "_qm", "_ra", "_rank", "_rm", "_tab",
+                 "_tab_list", "_u", "_union", "_width")
 
     #: Up to this many points are evaluated one by one in Python floats (a few numpy calls
     #: cost more than the arithmetic); the same IEEE operations in the same order, so the
@@ -112,6 +118,13 @@ class LayerCake:
 
     #: Table budget (envelopes × samples); beyond it the dense aggregation is used.
     MAX_ENTRIES = 1 << 19
+
+    #: Below this many points a query's rank is found through the union of all envelope
+    #: values (one `np.searchsorted` and one gather: fewer numpy calls than `SortedRows`,
+    #: whose table lookups are faster per query); the same exact rank either way.
+    UNION_BELOW = 256
+    #: Budget of the union's table (envelopes × distinct values); beyond it `SortedRows` only.
+    MAX_UNION = 1 << 20
 
     def __init__(self, mu: FloatArray, weights: FloatArray) -> None:
         u, n = mu.shape
@@ -131,13 +144,34 @@ class LayerCake:
         p[:, 1:] = np.cumsum(w, axis=1)
         r_suffix = p[:, n:] - p
         tab = np.concatenate([q, r_suffix], axis=2).reshape(-1, 4)
-        # one contiguous column each: four 1-d gathers beat one gather of 4-wide rows
+        # one contiguous column each: four 1-d gathers beat one gather of 4-wide rows (in
+        # numpy; the compiled kernel reads the rows, one cache line for all four)
         self._qa, self._qm, self._ra, self._rm = (np.ascontiguousarray(col) for col in tab.T)
+        self._tab = tab
         self._width = n + 1
         self._rank = SortedRows(g)
+        # Every envelope value is one of the union U's. For a query c with p = #{U < c},
+        # #{g_e < c} = #{g_e < U[p]} (p < |U|; all n of them for p = |U|), so the table
+        # _at[e(|U| + 1) + p] = e(N + 1) + #{g_e < c} is exact for every c (NaN: p = |U|).
+        union = np.unique(g)
+        self._union: FloatArray | None = None
+        self._at: IntArray | None = None
+        if len(masks) * (union.size + 1) <= self.MAX_UNION:
+            at = np.empty((len(masks), union.size + 1), dtype=np.int64)
+            for e in range(len(masks)):
+                at[e, :-1] = np.searchsorted(g[e], union)
+            at[:, -1] = n
+            at += (np.arange(len(masks)) * (n + 1))[:, None]
+            self._union, self._at = union, at.ravel()
         self._env_lists: list[list[float]] = g.tolist()
         self._tab_list: list[tuple[float, float, float, float]] = [
             tuple(r) for r in tab.tolist()]
+
+    @property
+    def tables(self) -> tuple[object, ...]:
+        """`SortedRows.tables` of the envelopes, then the H table: envelope e at rank r is
+        row e(N + 1) + r, (Q_area, Q_moment, R_area, R_moment); for the compiled kernel."""
+        return (*self._rank.tables, self._tab)
 
     @classmethod
     def build(cls, mu: FloatArray, weights: FloatArray) -> LayerCake | None:
@@ -152,7 +186,6 @@ class LayerCake:
 
     def area_moment_rows(self, rows: list[FloatArray]) -> FloatArray:
         """(2, k) area and moment for the strengths of the u sets, one (k,) array per set."""
-        u = self._u
         w = np.array(rows, dtype=np.float64)  # (u, k)
         k = w.shape[1]
         if k <= self.SCALAR_MAX:
@@ -163,21 +196,18 @@ class LayerCake:
         # either order give the same bits (see the class docstring). A NaN strength makes
         # the whole column NaN, as in `point`.
         order = np.argsort(-w, axis=0, kind="stable")
-        w = np.take_along_axis(w, order, axis=0)
-        nan = np.isnan(w).any(axis=0)
-        if nan.any():
-            w[:, nan] = np.nan
+        w = w[order, np.arange(k)]
+        if np.isnan(w).any():
+            w[:, np.isnan(w).any(axis=0)] = np.nan
         masks = np.bitwise_or.accumulate(np.left_shift(1, order), axis=0)
         # queries: S_j at its upper end w_(j) (j = 1..u) and at its lower end w_(j+1)
-        # (j = 1..u−1; H(0) = 0 for j = u)
-        c = np.empty((2 * u - 1, k))
-        env = np.empty((2 * u - 1, k), dtype=np.int64)  # envelope row: mask − 1
-        c[:u], env[:u] = w, masks
-        if u > 1:
-            c[u:], env[u:] = w[1:], masks[:-1]
-        env -= 1
-        cf, ef = c.ravel(), env.ravel()
-        at = ef * self._width + self._rank.rank(ef, cf)
+        # (j = 1..u−1; H(0) = 0 for j = u); envelope row: mask − 1
+        cf = np.concatenate((w, w[1:])).ravel()
+        ef = np.concatenate((masks, masks[:-1])).ravel() - 1
+        if k < self.UNION_BELOW and self._at is not None:
+            at = self._at[ef * (self._union.size + 1) + np.searchsorted(self._union, cf)]  # type: ignore[union-attr]
+        else:
+            at = ef * self._width + self._rank.rank(ef, cf)
         return np.stack([self._sum_layers((self._qa[at] + cf * self._ra[at]).reshape(-1, k)),
                          self._sum_layers((self._qm[at] + cf * self._rm[at]).reshape(-1, k))])
 

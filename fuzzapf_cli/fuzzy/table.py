@@ -47,7 +47,10 @@ class TableController:
         self._values = np.ascontiguousarray(ctl.evaluate(*grid), dtype=np.float64).ravel()
         self._values.setflags(write=False)
 
-    def evaluate(self, x1: ArrayLike, x2: ArrayLike) -> FloatArray | np.float64:
+    def evaluate(self, x1: ArrayLike, x2: ArrayLike, *, compiled: bool = False,
+                 ) -> FloatArray | np.float64:
+        """The table's values at (x1, x2); `compiled` (`Controller.evaluate`'s) changes
+        nothing here."""
         a = np.asarray(x1, dtype=np.float64)
         b = np.asarray(x2, dtype=np.float64)
         if a.shape != b.shape:

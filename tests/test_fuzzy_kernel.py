@@ -1,0 +1,148 @@
+"""The compiled kernel (`fuzzapf_cli.fuzzy.kernel`, numba: the `fast` extra) gives the numpy
+path's bits, on the paper's controllers and on random systems of the kind it covers; and
+only a large batch evaluation that asks for it imports numba."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fuzzapf_cli.fuzzy import Controller, FuzzySystem, paper_controllers
+from fuzzapf_cli.fuzzy import controller as controller_module
+
+numba = pytest.importorskip("numba")
+
+PAPER = paper_controllers()
+
+
+def _inputs(c: Controller, n: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """n points over (and beyond) each input's universe, with the values where the paths
+    could part: set centres, universe ends, ±0, NaN, ±inf, huge angles."""
+    cols = []
+    for var in c.spec.inputs:
+        lo, hi = var.universe
+        span = hi - lo
+        x = rng.uniform(lo - 0.3 * span, hi + 0.3 * span, n)
+        special = [lo, hi, 0.0, -0.0, np.nan, np.inf, -np.inf, 3e15,
+                   *(s.shape_params()[1][-1] for s in var.sets)]
+        at = rng.integers(0, n, n // 10)
+        x[at] = rng.choice(np.array(special, dtype=np.float64), at.size)
+        cols.append(x)
+    return cols
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> None:
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape
+    bad = ~((a.view(np.int64) == b.view(np.int64)) | (np.isnan(a) & np.isnan(b)))
+    assert not bad.any(), (np.flatnonzero(bad)[:5], a[bad][:5], b[bad][:5])
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("key", ["eta", "k_v_rep"])
+def test_kernel_equals_the_numpy_path_on_the_paper_controllers(key: str) -> None:
+    """60,000 random points (chunks of 4,096, so the numpy path's bucket ranks), bit for bit
+    against the kernel; and against small batches (the union ranks) and single points."""
+    c = PAPER[key]
+    assert c._compiled is not None and c._compiled.ready()
+    rng = np.random.default_rng(13)
+    x = _inputs(c, 60_000, rng)
+    numpy_path = c.evaluate(*x)
+    compiled = c.evaluate(*x, compiled=True)
+    _same_bits(compiled, numpy_path)
+    small = np.concatenate([c.evaluate(*(v[i:i + 100] for v in x)) for i in range(0, 3000, 100)])
+    _same_bits(compiled[:3000], small)
+    single = np.array([c.evaluate(x[0][i], x[1][i]) for i in range(200)])
+    _same_bits(compiled[:200], single)
+
+
+def test_the_kernel_has_no_fused_multiply_add() -> None:
+    """H = Q + c·R must round twice, as numpy does: no FMA in the machine code."""
+    from fuzzapf_cli.fuzzy import kernel
+
+    x = np.linspace(0.0, 2.0, controller_module.KERNEL_MIN)
+    PAPER["eta"].evaluate(x, x, compiled=True)
+    cached = kernel.min_max_centroid
+    # numba does not show the machine code of cached functions: compile the same function
+    # with the same options, without the cache
+    options = {k: v for k, v in cached.targetoptions.items() if k != "cache"}
+    fresh = numba.njit(**options)(cached.py_func)
+    for sig in cached.signatures:
+        fresh.compile(sig)
+        asm = fresh.inspect_asm(sig)
+        assert "mulsd" in asm or "mulpd" in asm
+        assert not any(op in asm for op in ("fmadd", "fmsub", "fnmadd", "fnmsub"))
+
+
+@st.composite
+def grid_systems(draw: Any) -> dict[str, Any]:
+    """Two inputs (one of them maybe periodic) with 2–6 gauss/tri/trap sets, a table of rules
+    (AND = min, every pair of sets), an output of 1–5 sets: min–max–centroid, the paper's
+    kind, which the kernel evaluates."""
+
+    def sets(lo: float, hi: float, n: int) -> list[dict[str, Any]]:
+        out = []
+        for i in range(n):
+            c = draw(st.floats(lo, hi))
+            w = draw(st.floats(0.05, 0.6)) * (hi - lo)
+            kind = draw(st.sampled_from(["gaussmf", "trimf", "trapmf"]))
+            params = {"gaussmf": [w / 2, c], "trimf": [c - w, c, c + w],
+                      "trapmf": [c - w, c - w / 3, c + w / 3, c + w]}[kind]
+            out.append({"name": f"s{i}", "mf": kind, "params": params})
+        return out
+
+    periodic = draw(st.booleans())
+    a = {"name": "a", "universe": [0.0, 4.0], "sets": sets(0.0, 4.0, draw(st.integers(2, 6)))}
+    b: dict[str, Any] = {"name": "b", "universe": [-3.0, 3.0],
+                         "sets": sets(-2.5, 2.5, draw(st.integers(2, 6)))}
+    if periodic:
+        b["period"] = 6.0
+    y = {"name": "y", "universe": [-1.0, 9.0], "sets": sets(-1.0, 9.0, draw(st.integers(1, 5)))}
+    names = [s["name"] for s in y["sets"]]
+    table = [[draw(st.sampled_from(names)) for _ in b["sets"]] for _ in a["sets"]]
+    return {"inputs": [a, b], "output": y, "rules": table, "and": "min", "implication": "min",
+            "aggregation": "max", "defuzzification": "centroid",
+            "resolution": draw(st.sampled_from([101, 501, 1001]))}
+
+
+@settings(max_examples=30, deadline=None)
+@given(grid_systems(), st.integers(0, 2**31))
+def test_kernel_equals_the_numpy_path_on_random_systems(data: dict[str, Any],
+                                                         seed: int) -> None:
+    c = Controller(FuzzySystem.model_validate(data))
+    assert c._compiled is not None
+    rng = np.random.default_rng(seed)
+    with np.errstate(invalid="ignore"):
+        x = _inputs(c, 5000, rng)
+        _same_bits(c.evaluate(*x, compiled=True), c.evaluate(*x))
+        _same_bits(c.evaluate(*(v[:300] for v in x), compiled=True),
+                   c.evaluate(*(v[:300] for v in x)))
+
+
+def test_below_the_threshold_and_by_default_the_kernel_is_not_used(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    c = PAPER["eta"]
+    calls = []
+    monkeypatch.setattr(type(c._compiled), "__call__",
+                        lambda self, flat: calls.append(1) or np.zeros(flat[0].size))
+    x = np.linspace(0.0, 2.0, controller_module.KERNEL_MIN)
+    c.evaluate(x[:-1], x[:-1], compiled=True)
+    c.evaluate(x, x)
+    assert not calls
+    c.evaluate(x, x, compiled=True)
+    assert calls
+
+
+def test_a_single_run_does_not_import_numba() -> None:
+    """`fuzzapf run`'s path (one episode: a few points per call) never imports numba."""
+    code = ("import sys; from fuzzapf_cli import load_scenario, simulate; "
+            "from fuzzapf_cli.scenario.bundled import resolve_scenario; "
+            "simulate(load_scenario(resolve_scenario('fig6_moving')), 'fuzzy'); "
+            "assert 'numba' not in sys.modules, 'numba imported'")
+    subprocess.run([sys.executable, "-c", code], check=True)
