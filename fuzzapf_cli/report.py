@@ -34,6 +34,7 @@ from .spill import Column
 
 if TYPE_CHECKING:
     from .engine import Record, Run
+    from .planners import Planner
 
 
 def _vec(v: tuple[float, float]) -> str:
@@ -45,13 +46,10 @@ def _planner_settings(scn: Scenario, planner: str) -> str:
     orca, dwa) as key=value, else the APF gains."""
     from pydantic import BaseModel
 
-    from .planners import planner_class
+    from .planners import declared
 
     p = scn.planner
-    try:
-        names = planner_class(planner_kind(planner)).parameters
-    except KeyError:
-        names = ()
+    names = declared(planner).parameters
     sections = [getattr(p, n) for n in names if isinstance(getattr(p, n, None), BaseModel)]
     if sections and len(sections) == len(names):
         return "  ".join(" ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
@@ -246,32 +244,17 @@ def trace_width(console_width: int, preferred: int = 60) -> int:
     return max(10, min(preferred, console_width - TRACE_MARGIN))
 
 
-def _planner_channels(planner: str) -> tuple[Any, ...]:
-    """The channels the registered planner `planner` declares (none if not registered)."""
-    from .planners import planner_class
-
-    try:
-        return planner_class(planner_kind(planner)).channels
-    except KeyError:
-        return ()
-
-
-def _trace_rows(rec: Record, planner: str) -> list[tuple[str, np.ndarray, Reduce, str]]:
-    """(label, per-step series, reduce, unit) of the trace, from a record or a chunk of it
-    (every series is per step, so chunks give the whole run's series piece by piece)."""
-    from .planners import planner_class
-
-    try:
-        commands = planner_class(planner_kind(planner)).commands
-    except KeyError:
-        commands = "direction"
-    vel = rec.channel("velocity") if commands == "velocity" else None
+def _trace_rows(rec: Record, cls: type[Planner]) -> list[tuple[str, np.ndarray, Reduce, str]]:
+    """(label, per-step series, reduce, unit) of the trace of a run of the planner class
+    `cls` (`planners.declared`), from a record or a chunk of it (every series is per step,
+    so chunks give the whole run's series piece by piece)."""
+    vel = None if cls.records_forces() else rec.channel("velocity")
     rows: list[tuple[str, np.ndarray, Reduce, str]] = [
         ("|F_total|", np.hypot(rec.f_total[:, 0], rec.f_total[:, 1]), "max", "")
         if vel is None else ("|v| commanded", np.hypot(vel[:, 0], vel[:, 1]), "max", " m/s")]
     if rec.clearance.size:
         rows.append(("min clearance", rec.clearance.min(axis=1), "min", " u"))
-    for ch in _planner_channels(planner):
+    for ch in cls.channels:
         series = rec.channel(ch.name)
         if ch.trace is None or series is None or not series.size:
             continue
@@ -288,13 +271,16 @@ class Traces:
     sparklines as from the whole record."""
 
     def __init__(self, planner: str) -> None:
+        from .planners import declared
+
         self.planner = planner
+        self.declared = declared(planner)
         self.rows: list[tuple[str, Column, Reduce, str]] | None = None
         self.ranges: list[tuple[float, float]] = []  # finite min, max of each series
         self.t_end = 0.0
 
     def __call__(self, rec: Record) -> None:
-        rows = _trace_rows(rec, self.planner)
+        rows = _trace_rows(rec, self.declared)
         if self.rows is None:
             self.rows = [(label, Column(), reduce, unit) for label, _, reduce, unit in rows]
             self.ranges = [(math.inf, -math.inf)] * len(rows)
@@ -322,7 +308,9 @@ def trace(run: Run, width: int = 60, traces: Traces | None = None) -> Table:
     if traces is None:
         if run.record is None:
             raise ValueError("a streamed run's trace needs its Traces")
-        rows = list(_trace_rows(run.record, run.planner))
+        from .planners import declared
+
+        rows = list(_trace_rows(run.record, declared(run.planner)))
         n = len(run.record)
         t_end = float(run.record.t[-1]) if n else 0.0
         ranges = []

@@ -19,6 +19,7 @@ from fuzzapf_cli.fuzzy import Controller, FuzzySystem, formats, paper_controller
 from fuzzapf_cli.geometry.base import _inflate
 from fuzzapf_cli.log import read_log
 from fuzzapf_cli.planners import registry
+from fuzzapf_cli.plot import path_figure
 from fuzzapf_cli.scenario import (
     ScenarioError,
     bundled_dir,
@@ -28,26 +29,40 @@ from fuzzapf_cli.scenario import (
 )
 
 PLUGIN = '''
-"""A planner outside fuzzapf: the traditional APF with twice the repulsion gain."""
+"""A planner outside fuzzapf: the traditional APF with twice the repulsion gain, recording a
+channel of its own."""
 
 from dataclasses import replace
 
 import numpy as np
 
-from fuzzapf_cli.planners import TraditionalPlanner
+from fuzzapf_cli.planners import Channel, Forces, TraditionalPlanner
 from fuzzapf_cli.planners.apf import APF_CHANNELS
+
+
+def _shown(c):
+    if c.name == "eta":
+        return replace(c, label="cautious η", trace="max")
+    return replace(c, panel=False) if c.name == "k_v_rep" else c  # K'_v is 0: not shown
 
 
 class CautiousPlanner(TraditionalPlanner):
     colour = "#7b3294"
-    channels = tuple(replace(c, label="cautious η", trace="max") if c.name == "eta" else c
-                     for c in APF_CHANNELS)
+    # its own channel, beside the APF ones: how deep in each obstacle's influence it is
+    channels = (*(_shown(c) for c in APF_CHANNELS),
+                Channel("depth", "obstacle", label="depth", unit="m", panel=True,
+                        trace="max"))
 
     def gains(self, d, theta, dv):
         return np.full_like(d, 2 * self.cfg.eta), np.zeros_like(d)
 
     def fixed_gains(self):
         return 2 * self.cfg.eta, 0.0
+
+    def forces(self, w):
+        f = super().forces(w)
+        depth = np.maximum(w.rho0 - f.rho, 0.0) * self.cfg.length_unit
+        return Forces(f.total, f.rho, {**f.channels, "depth": depth})
 '''
 
 
@@ -98,7 +113,8 @@ def test_an_entry_point_planner_runs_in_run_compare_log_report_and_plot(cautious
     log = tmp_path / "c.mcap"
     res = cli("run", "fig4_goal_near_obstacle", "--planner", cautious, "--out", log)
     assert res.exit_code == 0, res.stdout
-    assert "max cautious η" in res.stdout  # the report shows the channel it declares
+    assert "max cautious η" in res.stdout  # the report shows the channels it declares,
+    assert "max depth" in res.stdout  # its own too
     summary = json.loads(cli("run", "fig4_goal_near_obstacle", "--planner", cautious,
                              "--no-log", "--json").stdout)
     assert summary["planner"] == cautious
@@ -109,10 +125,18 @@ def test_an_entry_point_planner_runs_in_run_compare_log_report_and_plot(cautious
     assert logged.planner == cautious
     scn = load_scenario(resolve_scenario("fig4_goal_near_obstacle"))
     assert logged.record.eta.max() == 2 * scn.planner.eta
+    # its own channel: logged on /planner as it declares it, read back exactly
+    run = simulate(scn, cautious)
+    assert "/planner" in logged.source.topics and run.record.channels["depth"].max() > 0
+    np.testing.assert_array_equal(logged.record.channels["depth"],
+                                  run.record.channels["depth"])
     png = tmp_path / "c.png"
     res = cli("plot", log, "-o", png, "--field")
     assert res.exit_code == 0, res.stdout
     assert png.stat().st_size > 10_000
+    titles = [a.get_title(loc="left") for a in path_figure([logged]).axes]
+    assert "depth per obstacle (bold: robot within ρ0)" in titles
+    assert "cautious η per obstacle (bold: robot within ρ0)" in titles
 
 
 # --------------------------------------------------------------------------- a new shape
@@ -170,14 +194,14 @@ class Square(geometry.Shape):
         return Square(np.concatenate([np.atleast_1d(s.half) for s in shapes]))
 
 
-def square_world() -> type:
-    """The schema's part: an obstacle key that selects the shape (`square: HALF_SIDE`; without
-    it an obstacle is a disc) and `Obstacle.shape()` returning it."""
+@pytest.fixture
+def square_world() -> Iterator[type]:
+    """The shape registered, and the schema's part: an obstacle key that selects the shape
+    (`square: HALF_SIDE`; without it an obstacle is a disc) and `Obstacle.shape()` returning
+    it. The registration is undone however the test ends."""
     from pydantic import Field
 
     from fuzzapf_cli.scenario import Obstacle, Positive, Scenario
-
-    geometry.register_shape("square")(Square)
 
     class SquareObstacle(Obstacle):
         square: Positive | None = Field(None, description="Half side of a square body.")
@@ -188,12 +212,14 @@ def square_world() -> type:
     class SquareScenario(Scenario):
         obstacles: list[SquareObstacle] = Field(default_factory=list)
 
-    return SquareScenario
+    geometry.register_shape("square")(Square)
+    yield SquareScenario
+    geometry.SHAPES.pop("square", None)
 
 
-def test_a_new_shape_moves_the_robot_around_it():
+def test_a_new_shape_moves_the_robot_around_it(square_world):
     """A square in the way: the robot never enters it, ρ is the square's own distance."""
-    scn = square_world().model_validate({
+    scn = square_world.model_validate({
         "robot": {"start": [0, 0], "velocity": [0.5, 0.0], "radius": 0.5},
         "goal": {"position": [20, 0]},
         "obstacles": [{"square": 1.5, "position": [10, 2.2], "influence": 4}],
@@ -208,7 +234,6 @@ def test_a_new_shape_moves_the_robot_around_it():
     assert (rec.clearance[:, 0] < 4).any()  # it acted: its ρ and ∂ρ/∂X moved the robot
     assert run.metrics.min_clearance > 0
     assert run.metrics.outcome == "reached", run.metrics.reason
-    geometry.SHAPES.pop("square")
 
 
 # --------------------------------------------------------------------------- a new escape

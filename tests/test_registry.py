@@ -79,3 +79,20 @@ def test_entry_points_are_discovered_once_on_a_miss_and_checked(tmp_path: Path,
         reg["bad"]
     with pytest.raises(TypeError, match=r"entry point bad = demo_items:BAD .* not an int"):
         reg.discover(again=True)
+
+
+def test_a_runs_planner_is_looked_up_once_for_what_it_declares():
+    """`planners.declared` is the lookup of the log writer, report and plot: a run's planner
+    label (a reading, an escape variant) names its class; an unregistered one declares
+    nothing. Whether the forces are shown follows from the channels a planner records."""
+    from fuzzapf_cli.planners import Planner, declared, planner_class
+
+    fuzzy = planner_class("fuzzy")
+    assert declared("fuzzy") is declared("fuzzy@robust") is declared("fuzzy+wall_follow") \
+        is fuzzy
+    assert declared("not_installed_here") is Planner
+    assert Planner.channels == () and not Planner.records_forces()
+    for name in planners.planner_names():
+        cls = planner_class(name)
+        # the APF planners sum forces and record them; the baselines command a velocity
+        assert cls.records_forces() == (cls.commands == "direction"), name

@@ -73,17 +73,13 @@ def planner_columns(run: Run, record: Record | None = None
     """(channel name, topic, JSON key, kind) of the run's planner channels that are not
     Record fields (`Record.channels`), as the planner declares them; all on /planner.
     `record`: the run's record or a chunk of it (default: `run.record`)."""
-    from ..planners import planner_class
-    from ..scenario import planner_kind
+    from ..planners import declared
 
     rec = run.record if record is None else record
-    try:
-        declared = {c.name: c for c in planner_class(planner_kind(run.planner)).channels}
-    except KeyError:
-        declared = {}
+    own = {c.name: c for c in declared(run.planner).channels}
     out = []
     for name in rec.channels:
-        c = declared.get(name)
+        c = own.get(name)
         if c is None:  # not declared by a registered planner: read it from its shape
             a = rec.channels[name]
             kind: Kind = ("scalar" if a.ndim == 1 else "vecs" if a.ndim == 3 else "list")

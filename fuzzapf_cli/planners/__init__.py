@@ -17,7 +17,14 @@ from .apf import APFPlanner, fuzzy_inputs, heading, reference_direction
 from .base import Channel, Forces, Motion, Planner, World
 from .fuzzy import FuzzyPlanner
 from .improved import ImprovedPlanner
-from .registry import ENTRY_POINT_GROUP, make_planner, planner_class, planner_names, register
+from .registry import (
+    ENTRY_POINT_GROUP,
+    declared,
+    make_planner,
+    planner_class,
+    planner_names,
+    register,
+)
 from .traditional import TraditionalPlanner
 
 __all__ = [
@@ -31,6 +38,7 @@ __all__ = [
     "Planner",
     "TraditionalPlanner",
     "World",
+    "declared",
     "fuzzy_inputs",
     "heading",
     "make_planner",

@@ -191,3 +191,12 @@ class Planner:
 
     def channel(self, name: str) -> Channel:
         return next(c for c in self.channels if c.name == name)
+
+    @classmethod
+    def records_forces(cls) -> bool:
+        """Whether the planner records the forces it sums, `f_att` and `f_rep` among its
+        channels (the APF planners): then the plot's forces panel and a GIF's arrows show
+        F_att, ΣF_rep and F_total, and the report traces |F_total|. Otherwise (the planners
+        that command a velocity) they show the velocity it commands, its `velocity`
+        channel, where it has one."""
+        return {"f_att", "f_rep"} <= {c.name for c in cls.channels}

@@ -80,6 +80,21 @@ def planner_class(name: str) -> type[Planner]:
     return PLANNERS[name.partition(VARIANT)[0]]
 
 
+def declared(label: str) -> type[Planner]:
+    """The class of the planner a run ran as (`Run.planner`: `fuzzy`, `fuzzy@robust`,
+    `fuzzy+wall_follow`), for what it declares (`channels`, `parameters`, `colour`,
+    `records_forces`); the base `Planner`, which declares nothing, when no planner of that
+    name is registered here (say, a log of a plugin that is not installed). The one lookup
+    of the log writer, the report and the plot."""
+    from ..scenario import planner_kind
+    from .base import Planner
+
+    try:
+        return planner_class(planner_kind(label))
+    except KeyError:
+        return Planner
+
+
 def make_planner(cfg: PlannerConfig, kind: str | None = None) -> Planner:
     """The planner called `kind` (default: the config's `kind`) with the config's parameters."""
     name = kind or cfg.kind

@@ -17,6 +17,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
 
 from ..engine import Run
 from ..io_safety import atomic_path
+from ..planners import declared
 from .canvas import new_figure, require_mpl
 from .declutter import place_legends, planned_legend
 from .layout import (
@@ -126,6 +127,8 @@ def animate_runs(runs: Sequence[Run], out: Path, *, stride: int = 1,
         body = Circle((0, 0), run.scenario.robot.radius, fc=c, alpha=0.35, zorder=6)
         ax.add_patch(body)
         robots.append((run, trail, dot, body))
+    # a planner without recorded forces (one that commands a velocity): its command only
+    forced = [declared(run.planner).records_forces() for run in runs]
 
     arrow_cols = (["#1a9850", "#d73027", "#222222"] if single else list(colours))
     quiver = ax.quiver(np.zeros(len(arrow_cols)), np.zeros(len(arrow_cols)),
@@ -170,7 +173,7 @@ def animate_runs(runs: Sequence[Run], out: Path, *, stride: int = 1,
         obs_dots.set_offsets(rec.obstacles[i, dotted].reshape(-1, 2))
         goal.set_data([rec.goal[i, 0]], [rec.goal[i, 1]])
         offsets, vecs = [], []
-        for run, trail, dot, body in robots:
+        for (run, trail, dot, body), has_forces in zip(robots, forced, strict=True):
             r = run.record
             ii = min(i, len(r) - 1)  # a run that ended earlier stays where it stopped
             trail.set_data(r.robot[: ii + 1, 0], r.robot[: ii + 1, 1])
@@ -178,7 +181,7 @@ def animate_runs(runs: Sequence[Run], out: Path, *, stride: int = 1,
             body.set_center(r.robot[ii])
             if not single:
                 fs = [r.f_total[ii]]
-            elif r.f_att is None or r.f_rep is None:  # a velocity planner: its command only
+            elif not has_forces:
                 fs = [np.zeros(2), np.zeros(2), r.f_total[ii]]
             else:
                 fs = [r.f_att[ii], r.f_rep[ii].sum(axis=0) if r.f_rep.shape[1] else

@@ -13,7 +13,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
 
 
 from ..engine import Run
-from ..planners import Channel
+from ..planners import Channel, declared
 from .declutter import REFERENCE, planned_legend
 from .layout import (
     log_if_wide,
@@ -26,7 +26,8 @@ from .style import COLLISION_COLOUR, FORCE_SERIES, OBSTACLE_GREY, OBSTACLE_STYLE
 def panel_forces(ax: Axes, runs: Sequence[Run], colours: Sequence[str]) -> None:
     from matplotlib.lines import Line2D
 
-    pairs = [(r, c) for r, c in zip(runs, colours, strict=True) if r.record.f_att is not None]
+    pairs = [(r, c) for r, c in zip(runs, colours, strict=True)
+             if declared(r.planner).records_forces()]
     if not pairs:  # only planners that command a velocity: no forces to show
         panel_commanded_speed(ax, runs, colours)
         return
@@ -126,11 +127,14 @@ def panel_commanded_speed(ax: Axes, runs: Sequence[Run], colours: Sequence[str]
 
 def panel_channel(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                   obstacle_colours: Sequence[str], channel: Channel) -> None:
-    """A planner's declared channel over time: per obstacle like the gains, or one line per
-    run; runs whose planner does not record it are left out."""
+    """A planner's declared channel over time: one line per obstacle (and run), bold where
+    the robot is within that obstacle's ρ0 (the APF gains η and K'_v), or one line per run;
+    runs whose planner does not record it are left out."""
     title = channel.label or channel.name
     unit = f" [{channel.unit}]" if channel.unit else ""
     if channel.per == "obstacle":
+        # no legend: obstacles keep the colours / styles of the clearance panel's legend
+        # (and, for one run, of their bodies on the path), and a legend would cover the lines
         _per_obstacle(ax, runs, colours, obstacle_colours, channel.name, thick_inside=True)
         ax.set_title(f"{title} per obstacle (bold: robot within ρ0)", fontsize=8, loc="left")
     else:
@@ -141,15 +145,6 @@ def panel_channel(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                         color=c, lw=1.1)
         ax.set_title(title, fontsize=8, loc="left")
     ax.set_ylabel(title + unit, fontsize=8)
-
-
-def panel_gain(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
-                obstacle_colours: Sequence[str], key: str, title: str) -> None:
-    # no legend here: obstacles keep the colours / styles of the clearance panel's legend
-    # (and, for one run, of their circles on the path), and a legend would cover the lines
-    _per_obstacle(ax, runs, colours, obstacle_colours, key, thick_inside=True)
-    ax.set_ylabel(title, fontsize=8)
-    ax.set_title(f"{title} per obstacle (bold: robot within ρ0)", fontsize=8, loc="left")
 
 
 def panel_clearance(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
@@ -202,13 +197,7 @@ def panel_channels(runs: Sequence[Run]) -> list[Any]:
     """The channels the `gains` row shows: the per-obstacle ones the first run's planner
     marks for a panel (APF planners: η and K'_v), then, up to two, the per-step ones it
     marks for the trace; none for a planner not registered here."""
-    from ..planners import planner_class
-    from ..scenario import planner_kind
-
-    try:
-        channels = planner_class(planner_kind(runs[0].planner)).channels
-    except KeyError:
-        return []
+    channels = declared(runs[0].planner).channels
     rec = runs[0].record
     shown = [c for c in channels if c.panel and c.per == "obstacle"
              and rec.channel(c.name) is not None]

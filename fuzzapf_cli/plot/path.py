@@ -39,7 +39,6 @@ from .panels import (
     panel_channels,
     panel_clearance,
     panel_forces,
-    panel_gain,
 )
 from .runs import end_time, run_name
 from .scene import draw_scene, legend, metre_axes
@@ -125,13 +124,10 @@ def path_figure(runs: Sequence[Run], *, panels: Sequence[str] = PANELS,
             a2 = fig.add_subplot(gs[row, 1], sharex=a1)
             shown = panel_channels(runs)
             for a, ch in zip((a1, a2), shown, strict=False):
-                label = ch.label or ch.name
-                if ch.per == "step":  # a planner's per-step decision (orca, dwa)
-                    panel_channel(a, runs, colours, obstacle_colours, ch)
-                elif k:
-                    panel_gain(a, runs, colours, obstacle_colours, ch.name, label)
+                if ch.per == "obstacle" and not k:
+                    no_obstacles(a, ch.label or ch.name)
                 else:
-                    no_obstacles(a, label)
+                    panel_channel(a, runs, colours, obstacle_colours, ch)
             if len(shown) < 2:
                 a2.set_visible(False)
             axes = [a1, a2]

@@ -25,13 +25,9 @@ GIF_HOLD_S = 1.5  # the last frame stays this long before the loop restarts
 def planner_colour(name: str) -> str | None:
     """The colour a planner declares for itself (`Planner.colour`; `name` may carry a
     reading, `fuzzy@robust`); None for a planner without one or not registered."""
-    from ..planners import planner_class
-    from ..scenario import planner_kind
+    from ..planners import declared
 
-    try:
-        return planner_class(planner_kind(name)).colour
-    except KeyError:
-        return None
+    return declared(name).colour
 RUN_PALETTE = ("#2c7bb6", "#e66101", "#1a9850", "#762a83", "#b2182b", "#4d4d4d", "#8c510a")
 # Per-obstacle colours in single-run figures (ColorBrewer Dark2: distinct, print-safe).
 OBSTACLE_PALETTE = ("#7570b3", "#d95f02", "#1b9e77", "#e7298a", "#66a61e", "#e6ab02",
