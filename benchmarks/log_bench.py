@@ -10,8 +10,12 @@ escorts), it prints:
 * (simulate + write the MCAP log) / (simulate only). Goal: <= 1.5x.
 * ours / library: our whole `write_log` against the mcap library alone writing the same
   file (the same schemas, channels, metadata, attachment and the same message bytes, read
-  back from our log, with the same writer options: chunk size, zstd, indexes). That is the
-  floor of any writer of this layout in Python. Goal: <= 1.3x.
+  back from our log, with the same writer options: chunk size, zstd, indexes) through its
+  public `Writer.add_message`, one call per message. Goal: <= 1.3x.
+* ours / container: the same against those pre-encoded messages written through our bulk
+  path (`log.container.LogWriter.add_messages`, the one `write_log` uses): what encoding
+  the messages (JSON texts, scene, path, YAML) costs on top of the container. Not a goal;
+  it shows where the rest of our time goes.
 
 `--base REF` also writes the same run with the log writer of the package as it is at git
 revision REF (imported beside this one as `fuzzapf_cli_base`, as `engine_bench.py --base`
@@ -36,10 +40,11 @@ from pathlib import Path
 from typing import Any
 
 from mcap.reader import make_reader
+from mcap.writer import CompressionType, IndexType, Writer
 
 from fuzzapf_cli.engine import Run, simulate
 from fuzzapf_cli.log import write_log
-from fuzzapf_cli.log.writer import new_writer
+from fuzzapf_cli.log.container import new_writer
 from fuzzapf_cli.scenario import Scenario, load_scenario, parse_scenario, resolve_scenario
 
 GOAL_RUN = 1.5
@@ -76,11 +81,16 @@ class Recorded:
             # file order, as written (our writer emits them in log-time order already)
             self.messages = [(ch.id, m.log_time, m.data, m.publish_time, m.sequence)
                              for _, ch, m in reader.iter_messages(log_time_order=False)]
+        assert all(m[1] == m[3] for m in self.messages)
+        self.columns = ([m[0] for m in self.messages], [m[1] for m in self.messages],
+                        [m[2] for m in self.messages], [m[4] for m in self.messages])
 
-    def write(self, path: Path) -> None:
-        """The mcap library alone: the same file from pre-encoded messages."""
+    def write(self, path: Path, bulk: bool = False) -> None:
+        """The mcap library alone: the same file from pre-encoded messages, through
+        `Writer.add_message` (bulk: through our `LogWriter.add_messages`)."""
         with path.open("wb") as out:
-            writer = new_writer(out)
+            writer = (new_writer(out) if bulk else
+                      Writer(out, compression=CompressionType.ZSTD, index_types=IndexType.ALL))
             writer.start(profile=self.header.profile, library=self.header.library)
             for s in self.schemas:
                 writer.register_schema(name=s.name, encoding=s.encoding, data=s.data)
@@ -92,9 +102,12 @@ class Recorded:
             for a in self.attachments:
                 writer.add_attachment(create_time=a.create_time, log_time=a.log_time,
                                       name=a.name, media_type=a.media_type, data=a.data)
-            add = writer.add_message
-            for cid, log_time, data, publish_time, sequence in self.messages:
-                add(cid, log_time, data, publish_time, sequence)
+            if bulk:  # every publish time is its log time in our logs
+                writer.add_messages(*self.columns)
+            else:
+                add = writer.add_message
+                for cid, log_time, data, publish_time, sequence in self.messages:
+                    add(cid, log_time, data, publish_time, sequence)
             writer.finish()
 
 
@@ -107,6 +120,7 @@ def _timed(fn: Any, *args: Any) -> tuple[float, Any]:
 def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
           steps: int | None = None, base: Any = None) -> bool:
     ours_path, lib_path, base_path = tmp / "ours.mcap", tmp / "library.mcap", tmp / "base.mcap"
+    bulk_path = tmp / "bulk.mcap"
     run: Run = simulate(scn, planner)
     if steps is not None and len(run.record) != steps + 1:
         raise SystemExit(f"{scn.name} ran {len(run.record) - 1} steps, not {steps} "
@@ -118,19 +132,23 @@ def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
     write_log(run, ours_path)  # warm-up
     recorded = Recorded(ours_path)
     recorded.write(lib_path)
+    recorded.write(bulk_path, bulk=True)
+    if bulk_path.read_bytes() != lib_path.read_bytes():
+        raise SystemExit("the bulk message path wrote other bytes than the library's")
     if base is not None:
         base.log.write_log(run, base_path)  # warm-up
-    sim_s, log_s, lib_s, base_s = [], [], [], []
+    sim_s, log_s, lib_s, bulk_s, base_s = [], [], [], [], []
     for _ in range(repeats):
         t_sim, run = _timed(simulate, scn, planner)
         if base is not None:
             base_s.append(_timed(base.log.write_log, run, base_path)[0])
         t_log, _ = _timed(write_log, run, ours_path)
         t_lib, _ = _timed(recorded.write, lib_path)
+        bulk_s.append(_timed(recorded.write, bulk_path, True)[0])
         sim_s.append(t_sim)
         log_s.append(t_log)
         lib_s.append(t_lib)
-    sim, log, lib = (statistics.median(v) for v in (sim_s, log_s, lib_s))
+    sim, log, lib, bulk = (statistics.median(v) for v in (sim_s, log_s, lib_s, bulk_s))
     n, msgs = len(run.record), len(recorded.messages)
     run_ratio, lib_ratio = (sim + log) / sim, log / lib
     print(f"scenario {scn.name}, planner {planner}: {n} steps, {msgs} messages, "
@@ -139,8 +157,10 @@ def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
     print(f"  write log (ours)         {log * 1e3:9.1f} ms   ({log / n * 1e6:.1f} µs/step, "
           f"{log / msgs * 1e6:.1f} µs/message)")
     print(f"  mcap library alone       {lib * 1e3:9.1f} ms   ({lib / msgs * 1e6:.1f} µs/message)")
+    print(f"  container alone (bulk)   {bulk * 1e3:9.1f} ms   ({bulk / msgs * 1e6:.1f} µs/message)")
     print(f"  (simulate + log) / sim   {run_ratio:9.2f} x    (goal <= {GOAL_RUN} x)")
     print(f"  ours / library           {lib_ratio:9.2f} x    (goal <= {GOAL_LIBRARY} x)")
+    print(f"  ours / container         {log / bulk:9.2f} x    (encoding on top of the container)")
     if base is not None:
         old = statistics.median(base_s)
         same = base_path.read_bytes() == ours_path.read_bytes()

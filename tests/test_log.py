@@ -189,7 +189,10 @@ def test_times_are_the_simulation_clock(runs: dict[str, Run], logs: dict[str, Pa
 
 
 def _failing_add_message(monkeypatch: pytest.MonkeyPatch, after: int) -> None:
-    real = Writer.add_message
+    """The disk fails after `after` messages, written one by one or in bulk."""
+    from fuzzapf_cli.log.container import LogWriter
+
+    real, real_bulk = Writer.add_message, LogWriter.add_messages
     calls = {"n": 0}
 
     def add_message(self: Writer, *args: Any, **kwargs: Any) -> None:
@@ -198,7 +201,15 @@ def _failing_add_message(monkeypatch: pytest.MonkeyPatch, after: int) -> None:
             raise RuntimeError("disk on fire")
         real(self, *args, **kwargs)
 
+    def add_messages(self: LogWriter, *columns: Any) -> None:
+        room = max(0, after - calls["n"])
+        real_bulk(self, *(c[:room] for c in columns))
+        calls["n"] += len(columns[2])
+        if calls["n"] > after:
+            raise RuntimeError("disk on fire")
+
     monkeypatch.setattr(Writer, "add_message", add_message)
+    monkeypatch.setattr(LogWriter, "add_messages", add_messages)
 
 
 def test_failed_write_leaves_nothing(runs: dict[str, Run], tmp_path: Path,
@@ -743,3 +754,68 @@ def test_a_field_the_log_lacks_comes_back_in_its_own_shape(logs: dict[str, Path]
     n, k = len(logged.record), logged.record.obstacles.shape[1]
     assert logged.source.missing_fields == ("eta",)
     assert logged.record.eta.shape == (n, k) and np.isnan(logged.record.eta).all()
+
+
+_MESSAGES = st.lists(st.tuples(st.integers(1, 3), st.integers(0, 50), st.binary(max_size=300),
+                               st.integers(0, 2**32 - 1)), max_size=80)
+
+
+@given(st.lists(_MESSAGES, min_size=1, max_size=4), st.integers(1, 3000), st.booleans())
+@settings(max_examples=200, deadline=None)
+def test_bulk_messages_write_the_librarys_bytes(batches: list[list[tuple[int, int, bytes,
+                                                                           int]]],
+                                                chunk_size: int, map_between: bool) -> None:
+    """LogWriter.add_messages: the file add_message for each message writes, byte for byte,
+    across chunk boundaries (small chunks: many), out-of-order times, and a channel
+    registered between batches (its records land in the open chunk)."""
+    import io
+
+    from mcap.writer import CompressionType, IndexType
+
+    from fuzzapf_cli.log.container import _BULK, LogWriter
+
+    assert _BULK  # else the test below compares the fallback with itself
+
+    def write(bulk: bool) -> bytes:
+        out = io.BytesIO()
+        w = LogWriter(out, chunk_size=chunk_size, compression=CompressionType.ZSTD,
+                      index_types=IndexType.ALL)
+        w.start(profile="", library="test")
+        sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
+        for topic in ("/a", "/b", "/c"):
+            w.register_channel(topic=topic, message_encoding="json", schema_id=sid)
+        for k, batch in enumerate(batches):
+            if map_between and k == 1:
+                w.register_channel(topic="/late", message_encoding="json", schema_id=sid)
+            if bulk:
+                w.add_messages([m[0] for m in batch], [m[1] for m in batch],
+                               [m[2] for m in batch], [m[3] for m in batch])
+            else:
+                for c, t, d, s in batch:
+                    w.add_message(c, t, d, t, s)
+        w.finish()
+        return out.getvalue()
+
+    assert write(True) == write(False)
+
+
+def test_bulk_messages_fallback_writes_the_same_bytes(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without the library's private state (`_BULK` false) add_messages is add_message per
+    message: the same file."""
+    import io
+
+    from fuzzapf_cli.log import container
+
+    def write() -> bytes:
+        out = io.BytesIO()
+        w = container.new_writer(out)
+        w.start(profile="", library="test")
+        sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
+        c = w.register_channel(topic="/a", message_encoding="json", schema_id=sid)
+        w.add_messages([c] * 3, [5, 3, 9], [b"x", b"", b"yz"], [0, 1, 2])
+        w.finish()
+        return out.getvalue()
+
+    fast = write()
+    monkeypatch.setattr(container, "_BULK", False)
+    assert write() == fast

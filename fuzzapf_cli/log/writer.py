@@ -12,11 +12,11 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
-from mcap.writer import CompressionType, IndexType, Writer
 
 from .. import __version__
 from ..engine import Record, Run
 from ..io_safety import OutputError, atomic_output
+from .container import LogWriter, new_writer
 from .maps import map_attachments
 from .scene import (
     arrow_scale,
@@ -203,7 +203,7 @@ def _write(run: Run, out: Any, chunks: Iterable[Record], n: int,
     writer.finish()
 
 
-def _write_chunk(writer: Writer, chan: dict[str, int], part: Run, first: int,
+def _write_chunk(writer: LogWriter, chan: dict[str, int], part: Run, first: int,
                  extra: list[tuple[str, str, str, Kind]], arrows: tuple[float, float],
                  is_path: set[int], stride: int, trail: list[bytes]) -> int:
     """The messages of steps first.. of the record, one chunk of it (`part.record`); the
@@ -243,8 +243,8 @@ def _write_chunk(writer: Writer, chan: dict[str, int], part: Run, first: int,
     # Per step, in a fixed order: /tf, /robot/pose, /scene, /state, /forces, /fuzzy,
     # (/planner), and /robot/path on its decimated steps.
     order = [chan[topic] for topic in ("/tf", "/robot/pose", "/scene", *columns)]
-    path_chan = chan["/robot/path"]
-    add = writer.add_message  # (channel_id, log_time, data, publish_time, sequence)
+    with_path = [*order, chan["/robot/path"]]
+    k = len(order)
     n = len(rec)
     for lo in range(0, n, BLOCK):
         hi = min(n, lo + BLOCK)
@@ -253,23 +253,29 @@ def _write_chunk(writer: Writer, chan: dict[str, int], part: Run, first: int,
         poses = pose_tpl.render(b_sec, b_nsec)
         texts = [tf_tpl.render(b_sec, b_nsec), in_frame.render(b_sec, b_nsec, poses),
                  scene_tpl.render(b_sec, b_nsec), *(t.render(b_sec, b_nsec) for t in flat)]
+        channels: list[int] = []
+        times: list[int] = []
+        datas: list[bytes] = []
+        seqs: list[int] = []
         for j, row in enumerate(zip(*texts, strict=True), lo):
             t = log_times[j]
             i = first + j
-            for cid, data in zip(order, row, strict=True):
-                add(cid, t, data, t, i)
+            datas += row
             if i in is_path:
                 pose = poses[j - lo]
-                data = path_tpl.fill(b_sec[j - lo], b_nsec[j - lo], b",".join([*trail, pose]))
-                add(path_chan, t, data, t, i)
+                datas.append(path_tpl.fill(b_sec[j - lo], b_nsec[j - lo],
+                                           b",".join([*trail, pose])))
+                channels += with_path
+                m = k + 1
+            else:
+                channels += order
+                m = k
+            times += [t] * m
+            seqs += [i] * m
             if i % stride == 0:
                 trail.append(poses[j - lo])
+        writer.add_messages(channels, times, datas, seqs)
     return log_times[-1]
-
-
-def new_writer(out: Any) -> Writer:
-    """The mcap writer of every log: zstd chunks of the library's default size, all indexes."""
-    return Writer(out, compression=CompressionType.ZSTD, index_types=IndexType.ALL)
 
 
 def write_log(run: Run, path: str | Path, *, durable: bool = False) -> Path:
