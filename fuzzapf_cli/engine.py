@@ -961,7 +961,9 @@ class _EscapeState:
             esc = make_escape(self.name, self.seeds[e], n)  # type: ignore[arg-type]
             if clear is None:
                 clear = s.world.clearance()  # type: ignore[union-attr]
-            esc.start(*self._view(eps, s, clear, row))
+            # an engagement in force that made no progress for a window: the new one may
+            # continue it (wall_follow keeps its side)
+            esc.start(*self._view(eps, s, clear, row), previous=self.active.get(e))
             self.active[e] = esc
             det.best_step[row] = step  # a fresh window from here
         det.stuck_due = int((det.best_step + eps.window).min())

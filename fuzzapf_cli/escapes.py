@@ -124,10 +124,18 @@ class Escape:
         self.floor = math.inf
 
     def start(self, x: FloatArray, goal: FloatArray, rho: FloatArray, n_hat: FloatArray,
-              rho0: FloatArray) -> None:
-        """The engine's call when the stuck detector fires: note the clearance, `engage`."""
+              rho0: FloatArray, previous: Escape | None = None) -> None:
+        """The engine's call when the stuck detector fires: note the clearance, `engage`;
+        `previous` is the engagement in force when the detector fired during it (the
+        escape made no progress for a window), which `resume` may continue."""
         self.floor = float(rho.min()) if len(rho) else math.inf
         self.engage(x, goal, rho, n_hat, rho0)
+        if previous is not None:
+            self.resume(previous)
+
+    def resume(self, previous: Escape) -> None:
+        """Continue `previous`, the engagement this one follows without a hand-back in
+        between; by default each engagement starts afresh."""
 
     def steer(self, x: FloatArray, goal: FloatArray, rho: FloatArray, n_hat: FloatArray,
               rho0: FloatArray, toward: Callable[[FloatArray], FloatArray], sweep: Sweep,
@@ -154,17 +162,26 @@ class Escape:
 
 @register_escape("wall_follow")
 class WallFollow(Escape):
-    guard = "engaged"  # its clearance term closes in on the wall it follows
-
     """Boundary following (Lumelsky & Stepanov 1987, the Bug algorithms): move along the
-    tangent of the nearest body, on the side that turns toward the goal (left on a tie),
-    keeping the clearance it had when it engaged: d = t + clip((ρ_e − ρ)/ρ_e, −1, 1)·n̂."""
+    tangent of the nearest body, t = side·(−n̂_y, n̂_x), on the side that turns toward
+    the goal (left on a tie), keeping the clearance it had when it engaged:
+    d = t + clip((ρ_e − ρ)/ρ_e, −1, 1)·n̂. Side and clearance are chosen once per
+    boundary, as Bug does: an engagement that follows one without a hand-back (following
+    the wall took longer than the no-progress window, in a deep trap) resumes them; a
+    fresh choice there turned the robot back into the trap, to and fro until it had no
+    engagements left."""
+
+    guard = "engaged"  # its clearance term closes in on the wall it follows
 
     def engage(self, x, goal, rho, n_hat, rho0):  # type: ignore[no-untyped-def]
         j = int(np.argmin(rho))
         to_goal = _unit(goal - x)
         self.side = 1.0 if float(_left(n_hat[j]) @ to_goal) >= 0.0 else -1.0
         self.keep = max(float(rho[j]), 1e-9)
+
+    def resume(self, previous: Escape) -> None:
+        if isinstance(previous, WallFollow):
+            self.side, self.keep, self.floor = previous.side, previous.keep, previous.floor
 
     def command(self, x, goal, rho, n_hat, rho0, toward):  # type: ignore[no-untyped-def]
         j = int(np.argmin(rho))
@@ -175,12 +192,12 @@ class WallFollow(Escape):
 
 @register_escape("virtual_goal")
 class VirtualGoal(Escape):
-    guard = "engaged"  # the planner's field toward the target passes the trap's walls
-
     """A temporary target beside the trap (after the temporary target points of
     Silva-Contreras & Godoy-Calderon 2024): the planner's own field, attracted to a point
     4·ρ0 of the nearest body to the side of the goal direction away from that body (left
     on a tie), until the robot is within ρ0 of it."""
+
+    guard = "engaged"  # the planner's field toward the target passes the trap's walls
 
     def engage(self, x, goal, rho, n_hat, rho0):  # type: ignore[no-untyped-def]
         j = int(np.argmin(rho))

@@ -3,6 +3,7 @@ of every body within its influence, in corners of walls, concave polygons and ma
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -14,7 +15,7 @@ from fuzzapf_cli.engine import simulate
 from fuzzapf_cli.geometry import base as gb
 from fuzzapf_cli.geometry import grid as gg
 from fuzzapf_cli.geometry import polygon as gp
-from fuzzapf_cli.scenario import bundled_scenarios, load_scenario
+from fuzzapf_cli.scenario import bundled_scenarios, load_scenario, parse_scenario
 
 RADIUS = 0.3  # the robot's
 
@@ -128,3 +129,43 @@ def test_random_walk_no_longer_collides_in_the_dead_end_map() -> None:
         scn = base.model_copy(update={"sim": base.sim.model_copy(update={"seed": seed})})
         m = simulate(scn, "fuzzy+random_walk").metrics
         assert m.outcome != "collision" and m.min_clearance > scn.robot.radius, (seed, m)
+
+
+DEEP_U = """
+units: {meters_per_unit: 0.1}
+sim: {dt: 1.0, max_steps: 2000}
+robot: {start: [0, 0], velocity: [0.5, 0.0], radius: 0.5}
+goal: {position: [40, 0], tolerance: 0.5}
+obstacles:
+  - {name: U, polyline: [[-12, 5], [18, 5], [18, -5], [-12, -5]], influence: 3.0}
+planner: {kind: fuzzy}
+"""
+
+
+def test_wall_follow_keeps_its_side_out_of_a_deep_trap(monkeypatch) -> None:
+    """A U 30 units deep around the start: following its wall out takes longer than the
+    no-progress window, so the detector fires again mid-follow. A fresh side each time
+    turned the robot back into the U, to and fro, until its 5 engagements were spent
+    (stuck at step 390); resumed, the side is one for the whole follow, the direction of
+    motion never reverses, and the robot gets out and round to the goal."""
+    sides: list[tuple[int, float]] = []
+    steered: list[tuple[int, np.ndarray]] = []
+    start, steer = escapes.Escape.start, escapes.Escape.steer
+
+    def spy_start(self, *a, **kw):  # type: ignore[no-untyped-def]
+        start(self, *a, **kw)
+        sides.append((self.engagement, self.side))
+
+    def spy_steer(self, *a, **kw):  # type: ignore[no-untyped-def]
+        d = steer(self, *a, **kw)
+        if d is not None:
+            steered.append((id(self), d))
+        return d
+
+    monkeypatch.setattr(escapes.Escape, "start", spy_start)
+    monkeypatch.setattr(escapes.Escape, "steer", spy_steer)
+    run = simulate(parse_scenario(DEEP_U, "u.yaml"), "fuzzy+wall_follow")
+    assert run.metrics.outcome == "reached"
+    assert len(sides) >= 2 and len({s for _, s in sides}) == 1, sides
+    turns = [float(a @ b) for (_, a), (_, b) in itertools.pairwise(steered)]
+    assert min(turns) > -0.5  # no step reverses the one before
