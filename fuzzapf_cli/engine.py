@@ -25,6 +25,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
+from itertools import chain
+from operator import attrgetter
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -36,7 +38,7 @@ from .errors import FuzzapfError
 from .escapes import MAX_ENGAGEMENTS, Escape, Sweep, make_escape
 from .kinematics import MODELS, Drive, DriveInputs, wrap_angle
 from .planners import Motion, Planner, World, make_planner
-from .scenario import Scenario
+from .scenario import Obstacle, Scenario, episode_bodies
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -194,13 +196,15 @@ def cruise_speed(scn: Scenario) -> float:
 class _Schedule:
     """Piecewise-constant obstacle velocities (scenario units/s), as changes in time order."""
 
-    def __init__(self, scenarios: Sequence[Scenario]) -> None:
-        events = sorted(
-            (e.t, ep, i, e.velocity)
-            for ep, scn in enumerate(scenarios)
-            for i, o in enumerate(scn.obstacles)
-            for e in o.velocity_schedule
-        )
+    def __init__(self, scenarios: Sequence[Scenario],
+                 obstacles: Sequence[Obstacle] | None = None) -> None:
+        """`obstacles`: every episode's obstacles in order, if the caller has them."""
+        k = len(scenarios[0].obstacles) if scenarios else 0
+        if obstacles is None:
+            obstacles = [o for scn in scenarios for o in scn.obstacles]
+        events = sorted((e.t, *divmod(j, k), e.velocity)
+                        for j, o in enumerate(obstacles) if o.velocity_schedule
+                        for e in o.velocity_schedule)
         self.times = [e[0] for e in events]
         self.who = [(e[1], e[2]) for e in events]
         self.vel = [e[3] for e in events]
@@ -382,82 +386,92 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
     `predicts` False: the planner sees current velocities whatever the prediction horizon
     (`Planner.predicts`). `bodies`, a list, gets every episode's obstacles as one shape over
     E·k bodies in scenario units (None where their kind cannot be combined so: a map per
-    episode)."""
+    episode).
+
+    The scenarios are read in one pass (a row of numbers per episode, a column per field,
+    and the obstacles' fields over all E·k obstacles at once), so the set-up costs a few
+    microseconds per episode: in a sweep an episode lasts a few dozen steps."""
     first = scenarios[0]
     dt, k = first.sim.dt, len(first.obstacles)
-    with_accel = {s.robot.max_accel is not None for s in scenarios}
-    if len({lockstep_key(s) for s in scenarios}) > 1:
+    key = lockstep_key(first)
+    if any(lockstep_key(s) != key for s in scenarios):
         raise ValueError("episodes advanced together must share dt, the number of obstacles, "
                          "whether the robot has max_accel, its kinematic model and which "
                          "of the model's limits are set")
     n = len(scenarios)
-    m = np.array([s.units.meters_per_unit / s.planner.length_unit for s in scenarios])
-    speed = np.array([cruise_speed(s) for s in scenarios]) * m
-    cap = np.array([s.robot.max_speed or math.inf for s in scenarios]) * m
-    accel = (np.array([s.robot.max_accel or 0.0 for s in scenarios]) * m
-             if True in with_accel else None)
-    v = np.array([s.robot.velocity for s in scenarios], dtype=float) * m[:, None]
-    schedule = _Schedule(scenarios)
-    base_vel = np.array([[o.velocity for o in s.obstacles] for s in scenarios],
-                        dtype=float).reshape(n, k, 2)
-    v_goal = np.array([s.goal.velocity for s in scenarios], dtype=float) * m[:, None]
-    start = np.array([s.robot.start for s in scenarios], dtype=float)
-    to_goal = np.array([s.goal.position for s in scenarios], dtype=float) - start
+    # one row per episode: m's two factors, cruise speed, max_speed, max_accel, the robot's
+    # velocity, start, radius, the goal's position, velocity, acceleration, tolerance, H
+    rows = np.array([_numbers(s, predicts) for s in scenarios], dtype=float)
+    m = rows[:, 0].copy()
+    speed = rows[:, 1] * m
+    cap = rows[:, 2] * m
+    accel = rows[:, 3] * m if key[2] else None  # every episode has max_accel, or none
+    v = rows[:, 4:6] * m[:, None]
+    start, robot_radius = rows[:, 6:8], rows[:, 8]
+    goal, v_goal_s, a_goal_s, tolerance = rows[:, 9:11], rows[:, 11:13], rows[:, 13:15], rows[:, 15]
+    v_goal = v_goal_s * m[:, None]
+    max_steps = np.fromiter((s.sim.max_steps for s in scenarios), dtype=np.int64, count=n)
+    obstacles = [o for s in scenarios for o in s.obstacles]
+
+    def per_obstacle(field: str) -> FloatArray:  # (n, k, 2) of a 2-vector field
+        return np.fromiter(chain.from_iterable(map(attrgetter(field), obstacles)),
+                           dtype=float, count=2 * n * k).reshape(n, k, 2)
+
+    base_vel, a_obs = per_obstacle("velocity"), per_obstacle("acceleration")
+    schedule = _Schedule(scenarios, obstacles)
+    to_goal = goal - start
     drive = MODELS[first.robot.kinematics.model](DriveInputs(
         [s.robot.kinematics for s in scenarios], m, speed, cap, accel, v,
         np.arctan2(to_goal[:, 1], to_goal[:, 0]), np.full(n, STUCK_WINDOW_S)))
     v, v_max, window_s = drive.v0, drive.v_max, drive.window_s
     obs_max = schedule.fastest(base_vel) * m
-    accel_, goal_max = _accel(scenarios, m, dt, predicts)
+    accel_, goal_max = _accel(a_obs * m[:, None, None], a_goal_s * m[:, None], rows[:, 16],
+                              max_steps * dt, dt)
     if accel_ is not None:  # accelerating bodies: as fast as they can get within max_steps
         obs_max = obs_max + accel_[1]
-    max_steps = np.array([s.sim.max_steps for s in scenarios], dtype=np.int64)
     window = np.maximum(1, np.ceil(np.minimum(window_s / dt, max_steps + 1))).astype(np.int64)
-    shapes = [geometry.stack([o.shape() for o in s.obstacles]) for s in scenarios]
-    shape = shapes[0] if n == 1 else geometry.stack_episodes(shapes)
+    shape, every = episode_bodies([s.obstacles for s in scenarios], bodies is not None)
     if bodies is not None:  # every episode's bodies in scenario units, one shape (`_Tally`)
-        try:
-            bodies.append(geometry.stack(shapes))
-        except (NotImplementedError, ValueError, IndexError, TypeError):
-            bodies.append(None)
+        bodies.append(every)
+    influence = np.fromiter(map(attrgetter("influence"), obstacles), dtype=float, count=n * k)
     eps = Episodes(
         scenarios=list(scenarios), m=m, dt=dt, max_steps=max_steps, speed=speed, drive=drive,
-        tol=np.array([s.goal.tolerance for s in scenarios]) * m, v_goal=v_goal,
-        shape=shape.scaled(m),
-        rho0=np.array([[o.influence for o in s.obstacles] for s in scenarios],
-                      dtype=float).reshape(n, k) * m[:, None],
-        robot_radius=np.array([s.robot.radius for s in scenarios]) * m, window=window,
-        progress_eps=STUCK_PROGRESS * np.minimum(speed, v_max) * dt,
+        tol=tolerance * m, v_goal=v_goal, shape=shape.scaled(m),
+        rho0=influence.reshape(n, k) * m[:, None], robot_radius=robot_radius * m,
+        window=window, progress_eps=STUCK_PROGRESS * np.minimum(speed, v_max) * dt,
         closing_goal=(v_max + np.hypot(v_goal[:, 0], v_goal[:, 1]) + goal_max) * dt * SAFETY,
         closing_obs=(v_max + obs_max) * dt * SAFETY, schedule=schedule,
         accel=None if accel_ is None else accel_[0],
         v_goal_seen=None if accel_ is None or accel_[0].goal_h is None else v_goal.copy(),
     )
-    state = State(
-        0, start * m[:, None], v,
-        np.array([s.goal.position for s in scenarios], dtype=float) * m[:, None],
-        np.array([[o.position for o in s.obstacles] for s in scenarios],
-                 dtype=float).reshape(n, k, 2) * m[:, None, None],
-        base_vel * m[:, None, None], base_vel * m[:, None, None] * dt)
+    state = State(0, start * m[:, None], v, goal * m[:, None],
+                  per_obstacle("position") * m[:, None, None], base_vel * m[:, None, None],
+                  base_vel * m[:, None, None] * dt)
     state.obs_vel_seen = (state.obs_vel.copy() if eps.accel is not None
                           and eps.accel.obs_h is not None else state.obs_vel)
     state.see(eps)
     return eps, state
 
 
-def _accel(scenarios: Sequence[Scenario], m: FloatArray, dt: float, predicts: bool = True
-           ) -> tuple[tuple[Accel, FloatArray] | None, FloatArray]:
+def _numbers(s: Scenario, predicts: bool) -> tuple[float, ...]:
+    """`_setup`'s row of numbers of one scenario (its columns are read there by position)."""
+    r, g = s.robot, s.goal
+    return (s.units.meters_per_unit / s.planner.length_unit, cruise_speed(s),
+            r.max_speed or math.inf, r.max_accel or 0.0, *r.velocity, *r.start, r.radius,
+            *g.position, *g.velocity, *g.acceleration, g.tolerance,
+            s.planner.prediction_horizon if predicts else 0.0)
+
+
+def _accel(a_obs: FloatArray, a_goal: FloatArray, horizon: FloatArray, t_max: FloatArray,
+           dt: float) -> tuple[tuple[Accel, FloatArray] | None, FloatArray]:
     """The episodes' accelerations (None when no body accelerates), the most an obstacle's
-    speed can grow within max_steps (E,), and the same for the target (E,)."""
-    n, k = len(scenarios), len(scenarios[0].obstacles)
-    a_obs = np.array([[o.acceleration for o in s.obstacles] for s in scenarios],
-                     dtype=float).reshape(n, k, 2) * m[:, None, None]
-    a_goal = np.array([s.goal.acceleration for s in scenarios], dtype=float) * m[:, None]
+    speed can grow within max_steps (E,), and the same for the target (E,). `a_obs` (E, k, 2)
+    and `a_goal` (E, 2) force-law units, `horizon` the prediction horizon the planner takes
+    (E,), `t_max` max_steps·dt (E,)."""
+    n = len(a_goal)
     if not (a_obs.any() or a_goal.any()):
         return None, np.zeros(n)
-    horizon = np.array([s.planner.prediction_horizon if predicts else 0.0 for s in scenarios])
     predict = bool((horizon > 0).any())
-    t_max = np.array([s.sim.max_steps for s in scenarios]) * dt
     obs_grow = np.hypot(a_obs[..., 0], a_obs[..., 1]).max(axis=-1, initial=0.0) * t_max
     goal_grow = np.hypot(a_goal[:, 0], a_goal[:, 1]) * t_max
     acc = Accel(a_obs, a_goal, 0.5 * a_obs * (dt * dt), 0.5 * a_goal * (dt * dt),
@@ -471,8 +485,9 @@ def lockstep_key(scn: Scenario) -> tuple[object, ...]:
     robot has max_accel, its kinematic model and which of the model's optional limits are
     set (a limit is an array over all episodes or absent)."""
     cfg = scn.robot.kinematics
+    values = vars(cfg)  # a model's field values (hasattr on a missing one is slow)
     return (scn.sim.dt, len(scn.obstacles), scn.robot.max_accel is not None, cfg.model,
-            *(getattr(cfg, f) is None for f in ("max_accel", "max_alpha") if hasattr(cfg, f)))
+            *(values[f] is None for f in ("max_accel", "max_alpha") if f in values))
 
 
 def _apply_schedule(eps: Episodes, s: State, live: IntArray) -> bool:

@@ -56,6 +56,7 @@ from .schema import (
     ScheduleEntry,
     Sim,
     Units,
+    episode_bodies,
 )
 
 __all__ = [
@@ -94,6 +95,7 @@ __all__ = [
     "Vec2",
     "bundled_dir",
     "bundled_scenarios",
+    "episode_bodies",
     "file_stem",
     "load_scenario",
     "paper_fuzzy_spec",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -236,6 +237,32 @@ class Obstacle(Model):
         if bad:
             raise Located(bad)
         return v
+
+
+def episode_bodies(episodes: Sequence[Sequence[Obstacle]], every: bool = False
+                   ) -> tuple[geometry.Shape, geometry.Shape | None]:
+    """The bodies of several episodes' obstacles (the same kinds in the same order in each)
+    for advancing them together: one shape with a leading episode dimension (without it for
+    one episode), and with `every` also all the episodes' bodies as one shape over E·k (None
+    where a kind cannot be combined so: a map per episode).
+
+    The same shapes as `geometry.stack` of each obstacle's `shape()`; discs (a `radius` is set
+    exactly for discs: `_one_body`) come straight from one array of their radii, without a
+    shape object per obstacle first (a sweep's set-up, docs/model.md "Engine in sweeps")."""
+    n = len(episodes)
+    radii = [o.radius for obs in episodes for o in obs]
+    if None not in radii:
+        r = np.array(radii, dtype=np.float64)
+        return (geometry.Disc(r if n == 1 else r.reshape(n, len(r) // n)),
+                geometry.Disc(r) if every else None)
+    shapes = [geometry.stack([o.shape() for o in obs]) for obs in episodes]
+    flat = None
+    if every:
+        try:
+            flat = geometry.stack(shapes)
+        except (NotImplementedError, ValueError, IndexError, TypeError):
+            flat = None
+    return (shapes[0] if n == 1 else geometry.stack_episodes(shapes)), flat
 
 
 _ORCA, _DWA = DEFAULTS["planner"]["orca"], DEFAULTS["planner"]["dwa"]
