@@ -50,6 +50,30 @@ STALL_FORCE = 1e-3  # |F_total| below this fraction of |F_att| away from the goa
 SAFETY = 1.0 + 1e-9  # horizons assume bodies a little faster than they can be (rounding)
 
 
+def _lanes(a: FloatArray) -> FloatArray:
+    """`a` (E, ...) with the episode axis fastest in memory (Fortran order), for E > 1.
+
+    The lockstep phases reduce over the obstacle axis (the resultant's sum, each episode's
+    nearest obstacle) and work on (E, k, 2) arrays: with the episodes contiguous those are
+    long vectorized loops, where row-major (E, k, 2) makes numpy loop over rows of 2 or k
+    numbers (a 1,000 × 10 sum over k: ~140 µs against ~5; docs/model.md "Engine in sweeps").
+    Only the memory order changes: every elementwise result is the same, and a sum over
+    the obstacles runs in obstacle order either way, as it does for one episode's (k, 2)
+    rows. One episode stays row-major, the layout `simulate` evaluates (there a sum over
+    the contiguous obstacle axis would be numpy's pairwise sum, not the sequential one)."""
+    if a.ndim < 2:
+        return a
+    return np.asfortranarray(a) if len(a) > 1 else np.ascontiguousarray(a)
+
+
+def _keep(a: FloatArray, keep: NDArray[np.bool_]) -> FloatArray:
+    """a[keep] along the episode axis, in the layout of `_lanes`."""
+    if a.ndim < 2:
+        return a[keep]
+    out = np.compress(keep, a.T, axis=-1).T  # the episode axis stays fastest
+    return out if len(out) > 1 else np.ascontiguousarray(out)
+
+
 @dataclass
 class Record:
     """Per-step arrays; row i is time t_i = i·dt. k = number of obstacles.
@@ -248,7 +272,7 @@ class Accel:
         for name in ("obs", "goal", "obs_half", "goal_half", "obs_h", "goal_h", "goal_step"):
             a = getattr(self, name)
             if a is not None:
-                setattr(self, name, a[keep])
+                setattr(self, name, _keep(a, keep))
 
 
 @dataclass
@@ -301,12 +325,12 @@ class Episodes:
         if self.accel is not None:
             self.accel.take(keep)
             if self.v_goal_seen is not self.v_goal:
-                self.v_goal_seen = self.v_goal_seen[keep]
+                self.v_goal_seen = _keep(self.v_goal_seen, keep)
         for name in ("m", "max_steps", "speed", "tol", "v_goal", "rho0",
                      "robot_radius", "window", "progress_eps", "closing_goal", "closing_obs"):
             a = getattr(self, name)
             if a is not None:
-                setattr(self, name, a[keep])
+                setattr(self, name, _keep(a, keep))
         self.shape = self.shape.take_episodes(keep)
         self.__post_init__()
 
@@ -333,10 +357,11 @@ class State:
     obs_vel_seen: FloatArray | None = None
 
     def take(self, keep: NDArray[np.bool_], eps: Episodes) -> None:
-        self.x, self.v, self.goal = self.x[keep], self.v[keep], self.goal[keep]
-        seen = None if self.obs_vel_seen is self.obs_vel else self.obs_vel_seen[keep]
+        self.x, self.v, self.goal = _keep(self.x, keep), _keep(self.v, keep), _keep(self.goal,
+                                                                                   keep)
+        seen = None if self.obs_vel_seen is self.obs_vel else _keep(self.obs_vel_seen, keep)
         self.obs, self.obs_vel, self.obs_step = (
-            self.obs[keep], self.obs_vel[keep], self.obs_step[keep])
+            _keep(self.obs, keep), _keep(self.obs_vel, keep), _keep(self.obs_step, keep))
         self.obs_vel_seen = self.obs_vel if seen is None else seen
         self.vel_version += 1
         self.see(eps)
@@ -436,18 +461,19 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
     influence = np.fromiter(map(attrgetter("influence"), obstacles), dtype=float, count=n * k)
     eps = Episodes(
         scenarios=list(scenarios), m=m, dt=dt, max_steps=max_steps, speed=speed, drive=drive,
-        tol=tolerance * m, v_goal=v_goal, shape=shape.scaled(m),
-        rho0=influence.reshape(n, k) * m[:, None], robot_radius=robot_radius * m,
+        tol=tolerance * m, v_goal=_lanes(v_goal), shape=shape.scaled(m),
+        rho0=_lanes(influence.reshape(n, k) * m[:, None]), robot_radius=robot_radius * m,
         window=window, progress_eps=STUCK_PROGRESS * np.minimum(speed, v_max) * dt,
         closing_goal=(v_max + np.hypot(v_goal[:, 0], v_goal[:, 1]) + goal_max) * dt * SAFETY,
         closing_obs=(v_max + obs_max) * dt * SAFETY, schedule=schedule,
         accel=None if accel_ is None else accel_[0],
-        v_goal_seen=None if accel_ is None or accel_[0].goal_h is None else v_goal.copy(),
+        v_goal_seen=None if accel_ is None or accel_[0].goal_h is None
+        else _lanes(v_goal.copy()),
     )
-    state = State(0, start * m[:, None], v, goal * m[:, None],
-                  per_obstacle("position") * m[:, None, None], base_vel * m[:, None, None],
-                  base_vel * m[:, None, None] * dt)
-    state.obs_vel_seen = (state.obs_vel.copy() if eps.accel is not None
+    state = State(0, *map(_lanes, (
+        start * m[:, None], v, goal * m[:, None], per_obstacle("position") * m[:, None, None],
+        base_vel * m[:, None, None], base_vel * m[:, None, None] * dt)))
+    state.obs_vel_seen = (state.obs_vel.copy(order="K") if eps.accel is not None
                           and eps.accel.obs_h is not None else state.obs_vel)
     state.see(eps)
     return eps, state
@@ -552,31 +578,50 @@ def kinematics(eps: Episodes, s: State, v: FloatArray, goal_moves: bool) -> None
         s.vel_version += 1
 
 
-Before = tuple[int, FloatArray, FloatArray, FloatArray, FloatArray]  # step, x, goal, obs, step
+# the step's start: step, x, goal, the obstacles (of the rows `near` only, if not None) and
+# the rows whose obstacles phase 4a checks (None: all)
+Before = tuple[int, FloatArray, FloatArray, FloatArray, "IntArray | None"]
 
 
-def swept_obstacles(eps: Episodes, before: Before, v: FloatArray
+def near_rows(eps: Episodes, near: FloatArray) -> IntArray | None:
+    """The episode rows phase 4a must check: those with an obstacle closer than the most a
+    clearance can shrink in one step (`Episodes.closing_obs`); no other can touch one
+    within the step. None: every row (or one episode)."""
+    if len(near) < 2:
+        return None
+    rows = np.flatnonzero(near <= eps.closing_obs)
+    return None if len(rows) == len(near) else rows
+
+
+def swept_obstacles(eps: Episodes, before: Before, v: FloatArray, obs_step: FloatArray
                     ) -> dict[int, tuple[int, float]]:
     """Phase 4a: contacts between two samples that both samples miss — the bodies overlap
-    during the step but are clear at both ends. `before`: (step, x, goal, obstacles, their
-    displacement) at the step's start. {episode row: (obstacle, time of contact)}."""
+    during the step but are clear at both ends. `before`: the step's start (`Before`);
+    `obs_step` the obstacles' displacement over the step. {episode row: (obstacle, time of
+    contact)}."""
     dt = eps.dt
-    step, x, _, obs, obs_step = before
+    step, x, _, obs, rows = before
     v = v.reshape(-1, 2)
+    shape, radius = eps.shape, eps.robot_radius
+    if rows is not None:  # only these rows can touch an obstacle within the step
+        if not len(rows):
+            return {}
+        x, v, obs_step = x[rows], v[rows], obs_step[rows]
+        shape, radius = shape.take_episodes(rows), radius[rows]
     rel = x[:, None, :] - obs
     disp = (v * dt)[:, None, :] - obs_step
-    gap, _ = eps.shape.swept_gap(rel, disp, eps.robot_radius)
+    gap, _ = shape.swept_gap(rel, disp, radius)
     if not (gap <= 0.0).any():
         return {}
-    end, _ = eps.shape.clearance(rel + disp, eps.robot_radius)
+    end, _ = shape.clearance(rel + disp, radius)
     through = (gap <= 0.0) & (end > 0.0)
     if not through.any():
         return {}
-    frac = eps.shape.first_contact(rel, disp, eps.robot_radius)
+    frac = shape.first_contact(rel, disp, radius)
     hits = {}
     for e in np.flatnonzero(through.any(axis=-1)):
         j = int(np.flatnonzero(through[e])[0])  # the first such obstacle
-        hits[int(e)] = (j, step * dt + float(frac[e, j]) * dt)
+        hits[int(e) if rows is None else int(rows[e])] = (j, step * dt + float(frac[e, j]) * dt)
     return hits
 
 
@@ -1165,7 +1210,8 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
             det.take(keep, eps.window)
             if tally is not None:
                 tally.take(keep)
-            total, rho = total[keep], rho[keep]
+            total, rho = _keep(total, keep), _keep(rho, keep)
+            near = None if near is None else near[keep]
             f_mag = _norms(total)
             rmin = float(rho.min()) if k else math.inf
         if escapes.active:  # phase 1b: an escaping episode moves as its strategy says
@@ -1178,12 +1224,16 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
         sweep_obs, sweep_goal = bool(k) and rmin <= eps.obs_reach, step + 1 >= det.goal_next
         if tally is not None and k:  # the closest approach along the step, where it counts
             tally.before_step(eps, s, rho)
-        before = ((step, s.x.copy(), s.goal.copy(), s.obs.copy(), s.obs_step)
+        rows = (near_rows(eps, rho.min(axis=-1) if near is None else near)
+                if sweep_obs and eps.one is None else None)
+        before = ((step, s.x.copy(), s.goal.copy(),
+                   s.obs.copy() if rows is None else s.obs[rows], rows)
                   if sweep_obs or sweep_goal else None)
         kinematics(eps, s, v, goal_moves)  # phase 3
         if tally is not None:
             tally.moved(eps, s)
-        swept = swept_obstacles(eps, before, v) if sweep_obs else {}  # type: ignore[arg-type]
+        swept = (swept_obstacles(eps, before, v, s.obs_step)  # type: ignore[arg-type]
+                 if sweep_obs else {})
         crossed = swept_goal(eps, before, v) if sweep_goal else {}  # type: ignore[arg-type]
         _apply_schedule(eps, s, live)
     return (buf if buf is not None else tally), steps_of, endings, goal_moves, motions  # type: ignore[return-value]
@@ -1241,7 +1291,7 @@ class _Tally:
     def take(self, keep: NDArray[np.bool_]) -> None:
         for name in ("clear", "force", "path", "turn", "osc", "heading", "m", "xs",
                      "episode"):
-            setattr(self, name, getattr(self, name)[keep])
+            setattr(self, name, _keep(getattr(self, name), keep))
         if not isinstance(self.radius, float):
             self.radius = self.radius[keep]
 

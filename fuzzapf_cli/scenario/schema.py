@@ -253,7 +253,8 @@ def episode_bodies(episodes: Sequence[Sequence[Obstacle]], every: bool = False
     radii = [o.radius for obs in episodes for o in obs]
     if None not in radii:
         r = np.array(radii, dtype=np.float64)
-        return (geometry.Disc(r if n == 1 else r.reshape(n, len(r) // n)),
+        # several episodes: the episode axis fastest in memory, the engine's lockstep layout
+        return (geometry.Disc(r if n == 1 else np.asfortranarray(r.reshape(n, len(r) // n))),
                 geometry.Disc(r) if every else None)
     shapes = [geometry.stack([o.shape() for o in obs]) for obs in episodes]
     flat = None
