@@ -118,6 +118,54 @@ def test_dwa_leaves_out_only_obstacles_that_change_nothing(seed, k, accel, episo
     np.testing.assert_array_equal(*first)
 
 
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 4), episodes=st.integers(1, 4))
+def test_dwa_culls_other_bodies_exactly_alone_and_in_a_batch(seed, k, episodes):
+    """Segments DWA leaves out (no episode can reach them within the horizon) change no
+    decision, and each episode of a batch gets the same bits as alone, whichever segments
+    the other episodes keep."""
+    import dataclasses
+
+    from fuzzapf_cli.geometry import Polygon, stack, stack_episodes
+    from fuzzapf_cli.planners import Motion
+    from fuzzapf_cli.planners.dwa import predict, setting_of
+
+    rng = np.random.default_rng(seed)
+    e = episodes
+    shapes = [stack([Polygon.from_vertices(rng.uniform(-1, 1, (2, 2)), False)
+                     for _ in range(k)]) for _ in range(e)]
+    x = rng.uniform(-1, 1, (e, 2))
+    obs = x[:, None, :] + rng.uniform(-6, 6, (e, k, 2))
+    obs_vel = rng.uniform(-0.5, 0.5, (e, k, 2))
+
+    def world(rows: slice) -> World:
+        n = len(x[rows])
+        return World(x[rows], np.zeros((n, 2)), np.full((n, 2), 5.0), np.zeros((n, 2)),
+                     obs[rows], obs_vel[rows], stack_episodes(shapes[rows]),
+                     np.full((n, k), 2.0), np.full(n, 0.5),
+                     motion=Motion(0.1, np.full(n, 0.5), np.full(n, math.inf), None,
+                                   np.ones(n)))
+
+    grid = unit_disc_grid(4, 24)
+
+    def run(w: World, keep_all: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        st_ = setting_of(w, 1.0, 2.0, grid)
+        if keep_all:
+            st_ = dataclasses.replace(st_, near_b=np.full_like(st_.near_b, np.inf))
+        cand = dynamic_window(w.v, st_.v_max, st_.reach, grid)
+        rel = w.x[:, None, :] - w.obs_pos
+        rho = w.shape.clearance(rel, w.robot_radius)[0]
+        clear, first = predict(cand, rel, rho, w.obs_vel, w.shape, st_, 2.0, w.robot_radius)
+        return clear, np.full(clear.shape, np.inf) if first is None else first
+
+    together = run(world(slice(None)))
+    for got, want in zip(together, run(world(slice(None)), keep_all=True), strict=True):
+        np.testing.assert_array_equal(got, want)
+    for i in range(e):
+        for got, want in zip(together, run(world(slice(i, i + 1))), strict=True):
+            np.testing.assert_array_equal(got[:, i:i + 1], want)
+
+
 # ---------------------------------------------------------------- both, in the engine
 
 

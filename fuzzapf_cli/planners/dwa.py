@@ -251,6 +251,18 @@ def disc_gap(rel: FloatArray, disp: FloatArray, reach_r: FloatArray, radius: Flo
     return gap, np.where(touch, when, np.inf)
 
 
+def _near_only(near: NDArray[np.bool_], shape: Shape, rel: FloatArray, obs_vel: FloatArray
+               ) -> tuple[Shape, FloatArray, FloatArray]:
+    """The obstacles (other bodies than discs) that some episode can reach (`reachable`):
+    their shape and rel, obs_vel (E, k', 2). Keeping an obstacle one episode cannot reach
+    for it changes nothing for that episode (its gap stays at or above the range, it
+    touches nothing), so each episode's result is the same whatever shares its batch."""
+    if near.all():
+        return shape, rel, obs_vel
+    idx = np.flatnonzero(near.any(axis=0))
+    return shape.take(idx), rel[:, idx], obs_vel[:, idx]
+
+
 def predict(cand: FloatArray, rel: FloatArray, rho: FloatArray, obs_vel: FloatArray,
             shape: Shape, st: Setting, horizon: float, robot_radius: float | FloatArray
             ) -> tuple[FloatArray, FloatArray | None]:
@@ -258,8 +270,8 @@ def predict(cand: FloatArray, rel: FloatArray, rho: FloatArray, obs_vel: FloatAr
     and capped at 1 (C, E), and its first contact (C, E) as a fraction of the horizon (inf:
     none; None when no sample of any episode touches anything). cand (C, E, 2), rel and
     obs_vel (E, k, 2), ρ (E, k), robot_radius as the world gives it. Only the pairs
-    `reachable` says can matter are computed: for discs pair by pair, for other bodies (one
-    episode) the obstacles it can reach."""
+    `reachable` says can matter are computed: for discs pair by pair, for other bodies the
+    obstacles some episode can reach (`_near_only`)."""
     n_c, n = cand.shape[:2]
     near = reachable(rho, np.hypot(obs_vel[..., 0], obs_vel[..., 1]), st)
     if not near.any():
@@ -275,10 +287,7 @@ def predict(cand: FloatArray, rel: FloatArray, rho: FloatArray, obs_vel: FloatAr
                               st.inflate[e])
         clear = np.minimum(pairs.reduce(gap, n, np.inf) / cr, 1.0)
         return clear, None if first is None else pairs.reduce(first, n, np.inf)
-    o_shape, o_rel, o_vel = shape, rel, obs_vel
-    if n == 1 and not near.all():  # (shapes take obstacles over their last axis only
-        idx = np.flatnonzero(near[0])  # without an episode axis: Shape.take)
-        o_shape, o_rel, o_vel = shape.take(idx), rel[:, idx], obs_vel[:, idx]
+    o_shape, o_rel, o_vel = _near_only(near, shape, rel, obs_vel)
     inflate = robot_radius
     disp = (cand[..., None, :] - o_vel) * horizon  # (C, E, k', 2)
     start = np.broadcast_to(o_rel, disp.shape)
@@ -426,10 +435,7 @@ def predict_arcs(step: FloatArray, before: FloatArray, rel: FloatArray, rho: Flo
             return clear, None
         first = ((np.arange(steps) + when) / steps).min(axis=-1)  # inf stays inf
         return clear, pairs.reduce(first, n, np.inf)
-    o_shape, o_rel, o_vel = shape, rel, obs_vel
-    if n == 1 and not near.all():
-        idx = np.flatnonzero(near[0])
-        o_shape, o_rel, o_vel = shape.take(idx), rel[:, idx], obs_vel[:, idx]
+    o_shape, o_rel, o_vel = _near_only(near, shape, rel, obs_vel)
     # (C, N, E, k', 2): the obstacles' parameters broadcast over (E, k')
     start = (o_rel + before.transpose(0, 2, 1, 3)[..., None, :]
              - back[:, :, None, None] * o_vel)
