@@ -231,10 +231,11 @@ def test_lockstep_equals_each_episode_alone():
             np.testing.assert_array_equal(run.record.robot, alone.record.robot)
 
 
-def test_dwa_is_batch_invariant_bit_for_bit():
-    """DWA says it is batch-invariant (sweeps then run it in lockstep): 60 random episodes
-    (discs, and polygons) advanced together in groups of one structure give every episode
-    its own run, every array bit for bit."""
+@pytest.mark.parametrize("planner", BASELINES)
+def test_baselines_are_batch_invariant_bit_for_bit(planner):
+    """Both say they are batch-invariant (sweeps then run them in lockstep): 60 random
+    episodes (discs, and for DWA polygons) advanced together in groups of one structure
+    give every episode its own run, every array and channel bit for bit."""
     from fuzzapf_cli.randomized import random_scenario
 
     kinds = ("crossing", "head_on", "static_clutter", "moving_target", "random_polygons")
@@ -244,14 +245,35 @@ def test_dwa_is_batch_invariant_bit_for_bit():
             s = random_scenario(kind, seed)
             groups.setdefault((kind, len(s.obstacles)), []).append(s)
     scns = [s for g in groups.values() for s in g]
-    planner = make_planner(scns[0].planner, "dwa")
-    assert planner.batch_invariant
+    p = make_planner(scns[0].planner, planner)
+    assert p.batch_invariant
     for group in groups.values():
-        for scn, run in zip(group, simulate_lockstep(group, planner), strict=True):
-            alone = simulate(scn, planner)
+        for scn, run in zip(group, simulate_lockstep(group, p), strict=True):
+            alone = simulate(scn, p)
             assert run.metrics == alone.metrics
             for name, want in alone.record.arrays().items():
                 np.testing.assert_array_equal(getattr(run.record, name), want, err_msg=name)
+            for name, want in alone.record.channels.items():
+                np.testing.assert_array_equal(run.record.channels[name], want, err_msg=name)
+
+
+def test_orca_in_lockstep_gives_each_episode_its_own_walls():
+    """RVO2's polygons come from the outlines, which a batch's stacked shapes keep for its
+    first episode only: each episode gets its own back from its edges (a wall and a disc,
+    whose agent sees the wall too; walls of different lengths and vertex counts)."""
+    walls = [Scenario.model_validate({
+        "robot": {"start": [0, y0], "velocity": [0.5, 0]}, "goal": {"position": [30, 0]},
+        "sim": {"max_steps": 400},
+        "obstacles": [{"polyline": line}, {"position": [9, y], "velocity": [0, -0.2]}]})
+        for y0, y, line in ((0.0, 2.5, [[10, -8], [20, 4]]),
+                            (0.5, 4.0, [[12, -6], [16, 0], [18, 5]]))]
+    planner = make_planner(walls[0].planner, "orca")
+    for scn, run in zip(walls, simulate_lockstep(walls, planner), strict=True):
+        alone = simulate(scn, planner)
+        assert run.metrics == alone.metrics
+        for name, want in alone.record.channels.items():
+            np.testing.assert_array_equal(run.record.channels[name], want, err_msg=name)
+        np.testing.assert_array_equal(run.record.robot, alone.record.robot)
 
 
 def test_orca_without_pyrvo_says_what_to_install(monkeypatch):

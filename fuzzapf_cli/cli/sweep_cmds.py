@@ -122,8 +122,7 @@ def sweep_run(
     engine: Annotated[str, typer.Option(
         "--engine", metavar="auto|lockstep|episode",
         help="auto: a batch's episodes advance together for planners whose runs are then "
-        "their own (batch-invariant: traditional, improved, fuzzy, dwa), on their own "
-        "otherwise (orca); "
+        "their own (batch-invariant: every built-in planner), on their own otherwise; "
         "lockstep: together for every planner; episode: each on its own, as `run`.")] = "auto",
     as_json: JsonOpt = False,
 ) -> None:

@@ -79,10 +79,14 @@ class World:
         velocities; one row without a leading row axis): the same for a step's world during
         a run and for that step's row of the record, so planners key what they decided by
         them."""
-        n = len(self.x) if self.x.ndim == 2 else 1
-        flat = np.concatenate([np.broadcast_to(a, (n, *a.shape[-tail:])).reshape(n, -1)
-                               for a, tail in ((self.x, 1), (self.v, 1), (self.goal, 1),
-                                               (self.obs_pos, 2), (self.obs_vel, 2))], axis=1)
+        arrays = ((self.x, 1), (self.v, 1), (self.goal, 1), (self.obs_pos, 2),
+                  (self.obs_vel, 2))
+        if self.x.ndim == 1:  # one row (the hot path of one episode: no broadcasting)
+            return [np.concatenate([a.ravel() for a, _ in arrays]).tobytes()]
+        n = len(self.x)
+        flat = np.concatenate([a.reshape(n, -1) if a.ndim > tail else
+                               np.broadcast_to(a, (n, *a.shape)).reshape(n, -1)
+                               for a, tail in arrays], axis=1)
         return list(map(bytes, flat))
 
 

@@ -26,6 +26,7 @@ them).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -61,8 +62,9 @@ class OrcaShapes(FuzzapfError, ValueError):
 
 class OrcaSolver:
     """One RVO2 simulator: the robot (agent 0), an agent per disc obstacle and the static
-    polygon obstacles (fixed when it is made); `configure` sets an episode's bodies and
-    limits, so episodes with the same polygons share one."""
+    polygon obstacles (fixed when it is made). It serves one episode of a run at a time
+    (`configure` sets its bodies and limits) and writes into RVO2 only what changed since
+    its last call (`forget`: everything, at the next call)."""
 
     def __init__(self, discs: NDArray[np.intp], k: int, polygons: list[tuple[int, FloatArray]],
                  dt: float, cfg: Any) -> None:
@@ -75,8 +77,9 @@ class OrcaSolver:
         sim.set_time_step(float(dt))
         sim.add_agent((0.0, 0.0), 0.0, int(cfg.max_neighbors), float(cfg.time_horizon),
                       float(cfg.time_horizon_obst), 1.0, 1.0, (0.0, 0.0))
-        # Obstacle agents see no one (neighbour distance 0): their new velocity is their
-        # preferred one, i.e. their script; the speed limit only has to let it through.
+        # Obstacle agents see no other agent (neighbour distance 0): without polygons their
+        # new velocity is their preferred one, i.e. their script; the speed limit only has
+        # to let it through. (They do see the polygons: docs/model.md, "ORCA", Precision.)
         for _ in discs:
             sim.add_agent((0.0, 0.0), 0.0, 0, 1.0, 1.0, 1.0, OBSTACLE_SPEED_LIMIT, (0.0, 0.0))
         self.owner: dict[int, int] = {}  # RVO2 obstacle vertex -> our obstacle index
@@ -87,9 +90,17 @@ class OrcaSolver:
         if polygons:
             sim.process_obstacles()
         self.discs, self.k = discs, k
+        self._disc_of = discs.tolist()  # RVO2 agent i + 1 -> our obstacle index
         self._set: tuple[float, float, float, list[float]] | None = None
-        self._vel: list[list[float]] | None = None  # obstacle velocities RVO2 holds
+        self._vel: list[list[float]] | None = None  # obstacle velocities last written
         self._pos: list[list[float]] | None = None  # obstacle positions last written
+        self._moves: list[bool] = []  # which obstacles' last written velocity is not 0
+        self._all_move = False
+
+    def forget(self) -> None:
+        """Write every obstacle's position and velocity at the next call (another
+        episode, or a state that does not follow the last one)."""
+        self._vel = self._pos = None
 
     def configure(self, robot_radius: float, disc_radius: FloatArray, max_speed: float,
                   m: float) -> None:
@@ -107,38 +118,40 @@ class OrcaSolver:
             sim.set_agent_radius(i + 1, r)
         self._set = key
 
-    def velocity(self, x: FloatArray, v: FloatArray, v_pref: FloatArray, disc_pos: FloatArray,
-                 disc_vel: FloatArray) -> FloatArray:
-        """ORCA's new velocity for the robot (2,) at this state (world coordinates, since
-        the polygons are fixed in them); RVO2 keeps nothing from one call to the next that
-        this call does not set."""
+    def velocity(self, x: list[float], v: list[float], v_pref: tuple[float, float],
+                 pos: list[list[float]], vel: list[list[float]]) -> tuple[float, float]:
+        """ORCA's new velocity for the robot at this state: its position x, velocity v and
+        preferred velocity, the disc obstacles' positions and velocities (world
+        coordinates, since the polygons are fixed in them; plain lists, as the binding
+        takes them)."""
         sim = self.sim
-        sim.set_agent_position(0, (float(x[0]), float(x[1])))
-        sim.set_agent_velocity(0, (float(v[0]), float(v[1])))
-        sim.set_agent_pref_velocity(0, (float(v_pref[0]), float(v_pref[1])))
-        pos, last, held = disc_pos.tolist(), self._pos, self._vel
-        if last is None or held is None:
-            for i, p in enumerate(pos):
-                sim.set_agent_position(i + 1, p)
+        sim.set_agent_position(0, x)
+        sim.set_agent_velocity(0, v)
+        sim.set_agent_pref_velocity(0, v_pref)
+        last, held, set_position = self._pos, self._vel, sim.set_agent_position
+        if last is None or held is None or self._all_move:
+            for i, p in enumerate(pos, 1):
+                set_position(i, p)
         else:
             # RVO2 moved each obstacle agent by the velocity it held in the last step: one
             # that held none is still where it was written, and needs writing only if the
             # script moved it since
-            for i, p in enumerate(pos):
-                if p != last[i] or held[i] != [0.0, 0.0]:
-                    sim.set_agent_position(i + 1, p)
+            for i, (p, q, moves) in enumerate(zip(pos, last, self._moves, strict=True), 1):
+                if moves or p != q:
+                    set_position(i, p)
         self._pos = pos
-        vel = disc_vel.tolist()
         # After a step RVO2 holds each obstacle's velocity as its new one, which is its
         # preferred one (it has no neighbours): only a changed script needs writing.
-        if vel != self._vel:
-            for i, u in enumerate(vel):
-                sim.set_agent_velocity(i + 1, u)
-                sim.set_agent_pref_velocity(i + 1, u)
+        if vel != held:
+            set_velocity, set_pref = sim.set_agent_velocity, sim.set_agent_pref_velocity
+            for i, u in enumerate(vel, 1):
+                set_velocity(i, u)
+                set_pref(i, u)
             self._vel = vel
+            self._moves = [u != [0.0, 0.0] for u in vel]
+            self._all_move = all(self._moves)
         sim.do_step()
-        out = sim.get_agent_velocity(0)
-        return np.array([out.x, out.y])
+        return sim.get_agent_velocity(0).to_tuple()  # type: ignore[no-any-return]
 
     def _owner_of(self, vertex: int) -> int:
         """Our obstacle whose outline RVO2's obstacle `vertex` belongs to: building its
@@ -151,19 +164,23 @@ class OrcaSolver:
             self.owner[s] = self.owner[vertex]
         return self.owner[vertex]
 
-    def details(self) -> tuple[int, FloatArray]:
+    def details(self) -> tuple[int, tuple[int, ...]]:
         """Of the last `velocity` call: the number of ORCA half-planes (lines) of the robot's
-        linear program and which obstacles were its neighbours, (k,) as 0/1."""
+        linear program and which obstacles were its neighbours (our indices)."""
         sim = self.sim
-        neighbours = np.zeros(self.k)
-        for j in range(sim.get_agent_num_agent_neighbors(0)):
-            neighbours[self.discs[sim.get_agent_agent_neighbor(0, j) - 1]] = 1.0
-        for j in range(sim.get_agent_num_obstacle_neighbors(0)):
-            neighbours[self._owner_of(sim.get_agent_obstacle_neighbor(0, j))] = 1.0
-        return sim.get_agent_num_orca_lines(0), neighbours
+        disc_of, neighbour = self._disc_of, sim.get_agent_agent_neighbor
+        near = [disc_of[neighbour(0, j) - 1]
+                for j in range(sim.get_agent_num_agent_neighbors(0))]
+        n_obst = sim.get_agent_num_obstacle_neighbors(0) if self.owner else 0
+        if n_obst:
+            near += [self._owner_of(sim.get_agent_obstacle_neighbor(0, j))
+                     for j in range(n_obst)]
+        return sim.get_agent_num_orca_lines(0), tuple(near)
 
 
 Straight = list[tuple[int, FloatArray, bool]]  # (obstacle index, outline, closed)
+#: (obstacle index, outline, closed, factor to force-law units)
+Scaled = list[tuple[int, FloatArray, bool, float]]
 
 
 def bodies(shape: Shape, k: int) -> tuple[NDArray[np.intp], FloatArray, Straight]:
@@ -244,21 +261,24 @@ def preferred_velocity(x: FloatArray, goal: FloatArray, speed: FloatArray | floa
                        ) -> FloatArray:
     """Toward the goal at `speed` (...), slower in the last step so as to stop on it
     (..., 2), as RVO2's own examples do."""
-    if x.ndim == 1:  # one episode: plain floats are faster than numpy on two numbers
-        dx, dy = float(goal[0] - x[0]), float(goal[1] - x[1])
-        dist = math.hypot(dx, dy)
-        scale = min(float(speed), dist / dt) / max(dist, 1e-300)
-        return np.array([dx * scale, dy * scale])
+    if x.ndim == 1:
+        return np.array(_preferred(float(x[0]), float(x[1]), float(goal[0]), float(goal[1]),
+                                   float(speed), dt))
     d = goal - x
     dist = np.hypot(d[..., 0], d[..., 1])
     scale = np.minimum(speed, dist / dt) / np.maximum(dist, 1e-300)
     return d * scale[..., None]
 
 
-def _setting_key(robot_radius: float, radii: FloatArray, max_speed: float, m: float,
-                 speed: float, solver: OrcaSolver) -> bytes:
-    """What besides the state decides ORCA's velocity: bodies, limits, the simulator."""
-    return np.array([id(solver), robot_radius, max_speed, m, speed, *radii]).tobytes()
+def _preferred(x: float, y: float, gx: float, gy: float, speed: float, dt: float
+               ) -> tuple[float, float]:
+    """`preferred_velocity` of one robot in plain floats (faster than numpy on two numbers,
+    and the same arithmetic)."""
+    dx, dy = gx - x, gy - y
+    dist = math.hypot(dx, dy)
+    last = dist / dt  # (conditionals: what min and max give, without their call)
+    scale = (last if last < speed else speed) / (1e-300 if dist < 1e-300 else dist)
+    return dx * scale, dy * scale
 
 
 def _still(vel: FloatArray, straight: list[int]) -> None:
@@ -274,6 +294,25 @@ def _at(a: Any, row: int) -> float:
     """Row `row` of a per-episode quantity given as a float or an (E,) / (1,) array."""
     a = np.asarray(a, dtype=float).reshape(-1)
     return float(a[row if len(a) > 1 else 0])
+
+
+@dataclass(slots=True)
+class _Episode:
+    """What stays fixed over one episode's run: its simulator (its own, kept from step to
+    step), which obstacles are discs (all of them, in order: `every`) and which are
+    straight-edged (they must stand still), the cruise speed and `OrcaSolver.configure`'s
+    arguments."""
+
+    solver: OrcaSolver
+    discs: NDArray[np.intp]
+    every: bool
+    straight: list[int]
+    speed: float
+    setting: tuple[float, FloatArray, float, float]
+
+
+#: simulators kept beyond a run (they are reused by the next runs with the same layout)
+KEEP_SOLVERS = 512
 
 
 @register("orca")
@@ -293,124 +332,207 @@ class OrcaPlanner(Planner):
     def __init__(self, cfg) -> None:  # type: ignore[no-untyped-def]
         super().__init__(cfg)
         load_pyrvo()  # fail at once, with the install hint, not at the first step
-        # one RVO2 simulator per layout of static polygons (the discs are set per call)
-        self._solvers: dict[bytes, OrcaSolver] = {}
-        self._last: tuple[Any, ...] | None = None  # _one's shape and what it found for it
-        self._memo: dict[bytes, tuple[FloatArray, int, FloatArray]] = {}
+        # RVO2 simulators by (layout of static polygons and discs, slot): slot e serves
+        # episode e of a run (slot -1 worlds outside a run)
+        self._solvers: dict[tuple[bytes, int], OrcaSolver] = {}
+        self._run: object = None  # the run (its Drive) the episodes below belong to
+        self._episodes: dict[int, _Episode] = {}
+        # the run's decisions by (episode, state bytes): velocity, half-planes, neighbours
+        self._memo: dict[tuple[int, bytes], tuple[float, float, int, tuple[int, ...]]] = {}
 
-    def _solver(self, w: World, row: int, discs: NDArray[np.intp],
-                polys: Straight, m: float) -> OrcaSolver:
+    @property
+    def batch_invariant(self) -> bool:
+        """Yes: every episode of a run has its own RVO2 simulator, kept from step to step
+        and keyed by the episode (`Drive.episodes`), fed that episode's rows only; so an
+        episode's calls into RVO2 are those of its run alone, whatever shares its batch."""
+        return True
+
+    def _solver(self, w: World, row: int, discs: NDArray[np.intp], polys: Scaled, slot: int
+                ) -> OrcaSolver:
         obs = w.obs_pos if w.obs_pos.ndim == 2 else w.obs_pos[row]
         vel = w.obs_vel if w.obs_vel.ndim == 2 else w.obs_vel[row]
         outlines: list[tuple[int, FloatArray]] = []
-        _still(vel, [i for i, _, _ in polys])
-        for i, outline, closed in polys:
-            outlines += [(i, o) for o in outline_for_rvo2(obs[i], outline, closed, m)]
+        _still(vel, [i for i, _, _, _ in polys])
+        for i, outline, closed, scale in polys:
+            outlines += [(i, o) for o in outline_for_rvo2(obs[i], outline, closed, scale)]
         # the simulator's agents (which obstacles are discs) and static obstacles are fixed
-        key = np.array([m, len(obs), *discs, *(c for _, o in outlines for c in o.ravel())]
-                       ).tobytes()
-        if key not in self._solvers:
-            self._solvers[key] = OrcaSolver(discs, len(obs), outlines, w.motion.dt,  # type: ignore[union-attr]
-                                            self.cfg.orca)
-        return self._solvers[key]
+        key = np.array([w.motion.dt, len(obs), *discs,  # type: ignore[union-attr]
+                        *(c for _, o in outlines for c in o.ravel())]).tobytes()
+        solver = self._solvers.get((key, slot))
+        if solver is None:
+            solver = OrcaSolver(discs, len(obs), outlines, w.motion.dt,  # type: ignore[union-attr]
+                                self.cfg.orca)
+            self._solvers[key, slot] = solver
+        return solver
 
-    def _rows(self, w: World, details: bool
-              ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
-        """Each row's velocity (rows = the episodes of a call, or a record's steps), and
-        with `details` each row's half-plane count and neighbours."""
+    def _setting(self, w: World, row: int, e: int, slot: int) -> _Episode:
+        """Episode row `row` of `w` (its per-episode quantities at index e): bodies,
+        simulator and limits."""
+        mo = w.motion
+        if mo is None:
+            raise ValueError("ORCA needs the robot's limits (World.motion)")
+        k = w.obs_pos.shape[-2]
+        discs, radii, polys = bodies(w.shape, k)
+        m = _at(mo.m, e)
+        scaled: Scaled = [(i, outline, closed, m) for i, outline, closed in polys]
+        if polys and w.obs_pos.ndim == 3:
+            scaled = _own_outlines(w.shape, row, scaled)
+        solver = self._solver(w, row, discs, scaled, slot)
+        speed, cap = _at(mo.speed, e), _at(mo.max_speed, e)
+        # the shape's parameters have the episode axis in a step's world of several
+        # episodes, none in a record's (one episode's steps)
+        radii = np.asarray(radii, dtype=float)
+        radius = radii[row] if radii.ndim == 2 and len(radii) > 1 else radii.reshape(-1)
+        setting = (_at(w.robot_radius, e), radius, speed if math.isinf(cap) else cap, m)
+        every = bool(np.array_equal(discs, np.arange(k)))
+        return _Episode(solver, discs, every, [i for i, _, _ in polys], speed, setting)
+
+    def _start(self, run: object) -> None:
+        """A new run: its episodes get their simulators afresh (each writes everything at
+        its first step, so a reused simulator starts as a new one would)."""
+        self._run = run
+        self._episodes.clear()
+        self._memo.clear()
+        if len(self._solvers) > KEEP_SOLVERS:
+            self._solvers.clear()
+        for solver in self._solvers.values():
+            solver.forget()
+
+    def _step(self, w: World) -> FloatArray:
+        """The hot path, in a run (w.drive given; rows = its live episodes, or one episode
+        without the row axis): each episode's simulator steps once, and the decisions are
+        kept for the record (`forces` asks for the same states again)."""
+        drive = w.drive
+        if drive is not self._run:
+            self._start(drive)
+        single = w.x.ndim == 1
+        ids = drive.episodes.tolist()  # type: ignore[union-attr]
+        n, k = len(ids), w.obs_pos.shape[-2]
+        dt = w.motion.dt  # type: ignore[union-attr]
+        xs, vs = w.x.reshape(n, 2).tolist(), w.v.reshape(n, 2).tolist()
+        goals = (w.goal.reshape(n, 2).tolist() if w.goal.size == 2 * n else
+                 [w.goal.tolist()] * n)
+        obs_pos = w.obs_pos.reshape(n, k, 2)
+        obs_vel = (w.obs_vel.reshape(n, k, 2) if w.obs_vel.size == 2 * n * k else
+                   np.broadcast_to(w.obs_vel, (n, k, 2)))
+        pos_all = vel_all = None
+        keys = w.state_keys()
+        episodes, memo = self._episodes, self._memo
+        out = []
+        for r, e in enumerate(ids):
+            ep = episodes.get(e)
+            if ep is None:
+                ep = episodes[e] = self._setting(w, r, r, e)
+                ep.solver.configure(*ep.setting)
+            if ep.straight:
+                _still(obs_vel[r], ep.straight)
+            if ep.every:
+                if pos_all is None:
+                    pos_all, vel_all = obs_pos.tolist(), obs_vel.tolist()
+                pos, vel = pos_all[r], vel_all[r]  # type: ignore[index]
+            else:
+                pos, vel = obs_pos[r, ep.discs].tolist(), obs_vel[r, ep.discs].tolist()
+            x, goal = xs[r], goals[r]
+            pref = _preferred(x[0], x[1], goal[0], goal[1], ep.speed, dt)
+            vx, vy = ep.solver.velocity(x, vs[r], pref, pos, vel)
+            memo[e, keys[r]] = (vx, vy, *ep.solver.details())
+            out.append((vx, vy))
+        return np.array(out[0] if single else out)
+
+    def _evaluate(self, w: World, rows: list[int]) -> list[tuple[float, float, int,
+                                                                   tuple[int, ...]]]:
+        """Decisions at rows of a world outside the run's steps (a world built by hand or
+        for a plot, or a record's row the run did not decide): each from simulators that
+        write the whole state, so each is a function of its row alone."""
         mo = w.motion
         if mo is None:
             raise ValueError("ORCA needs the robot's limits (World.motion)")
         single = w.x.ndim == 1
         x = w.x[None] if single else w.x
-        rows, k = len(x), w.obs_pos.shape[-2]
-        discs, radii, polys = bodies(w.shape, k)
-        obs, obs_vel = (w.obs_pos[None], w.obs_vel[None]) if single else (w.obs_pos, w.obs_vel)
+        n, k = len(x), w.obs_pos.shape[-2]
+        obs = np.broadcast_to(w.obs_pos, (n, k, 2))
+        obs_vel = np.broadcast_to(w.obs_vel, (n, k, 2))
         goal = np.broadcast_to(w.goal, x.shape)
-        radii = np.broadcast_to(radii, (rows, len(discs)))
         v = np.broadcast_to(w.v, x.shape)
-        out = np.empty((rows, 2))
-        lines = np.empty(rows) if details else None
-        neigh = np.empty((rows, k)) if details else None
-        # the rows of a lockstep call are episodes, each with its own limits; the rows of a
-        # record are one episode's steps
-        per_episode = rows > 1 and np.size(mo.speed) == rows
-        keys: list[bytes | None] = [None] * rows
-        states = w.state_keys() if details else None
-        if details and rows > 1 and not per_episode and obs.ndim == obs_vel.ndim == 3:
-            # a record's rows (one episode): one setting, the hot path's decisions looked up
-            # for all rows at once; only the rows it did not decide are asked of RVO2
-            m = _at(mo.m, 0)
-            solver = self._solver(w, 0, discs, polys, m)
-            if polys:
-                _still(obs_vel.any(axis=0), [i for i, _, _ in polys])
-            speed, cap = _at(mo.speed, 0), _at(mo.max_speed, 0)
-            tag = _setting_key(_at(w.robot_radius, 0), np.asarray(radii[0], dtype=float),
-                               speed if math.isinf(cap) else cap, m, speed, solver)
-            keys = [tag + key for key in w.state_keys()]
-        for r in range(rows):
-            if keys[r] is not None:
-                hit = self._memo.get(keys[r])  # type: ignore[arg-type]
-                if hit is not None:
-                    out[r], lines[r], neigh[r] = hit  # type: ignore[index]
-                    continue
+        # the rows of a call are episodes, each with its own limits, or one episode's
+        # states (a record, a field plot)
+        per_episode = n > 1 and np.size(mo.speed) == n
+        out = []
+        for r in rows:
             e = r if per_episode else 0
-            m = _at(mo.m, e)
-            solver = self._solver(w, r if w.obs_pos.ndim == 3 else 0, discs, polys, m)
-            speed, cap = _at(mo.speed, e), _at(mo.max_speed, e)
-            setting = (_at(w.robot_radius, e), np.asarray(radii[r], dtype=float),
-                       speed if math.isinf(cap) else cap, m)
-            if details and keys[r] is None:
-                hit = self._memo.get(_setting_key(*setting, speed, solver)
-                                     + states[r])  # type: ignore[index]
-                if hit is not None:
-                    out[r], lines[r], neigh[r] = hit  # type: ignore[index]
-                    continue
-            solver.configure(*setting)
-            pref = preferred_velocity(x[r], goal[r], speed, mo.dt)
-            out[r] = solver.velocity(x[r], v[r], pref, obs[r][discs], obs_vel[r][discs])
-            if details:
-                lines[r], neigh[r] = solver.details()  # type: ignore[index]
-        if single:
-            return out[0], None if lines is None else lines[0], None if neigh is None else neigh[0]
-        return out, lines, neigh
+            ep = self._setting(w, r if w.obs_pos.ndim == 3 else 0, e, -1)
+            if ep.straight:
+                _still(obs_vel[r], ep.straight)
+            solver = ep.solver
+            solver.forget()
+            solver.configure(*ep.setting)
+            pref = _preferred(float(x[r, 0]), float(x[r, 1]), float(goal[r, 0]),
+                              float(goal[r, 1]), ep.speed, mo.dt)
+            vx, vy = solver.velocity(x[r].tolist(), v[r].tolist(), pref,
+                                     obs[r, ep.discs].tolist(), obs_vel[r, ep.discs].tolist())
+            out.append((vx, vy, *solver.details()))
+        return out
 
-    def _one(self, w: World) -> FloatArray:
-        """The hot path for one episode (a world without the episode axis, which the engine
-        builds once per run): its bodies and simulator are looked up once."""
-        mo = w.motion
-        if self._last is None or self._last[0] is not w.shape:
-            if mo is None:
-                raise ValueError("ORCA needs the robot's limits (World.motion)")
-            discs, radii, polys = bodies(w.shape, len(w.obs_pos))
-            solver = self._solver(w, 0, discs, polys, float(mo.m))
-            self._memo.clear()  # another run
-            cap = float(mo.max_speed)
-            speed = float(mo.speed)
-            straight = [i for i, _, _ in polys]
-            setting = (float(w.robot_radius), np.asarray(radii, dtype=float),
-                       speed if math.isinf(cap) else cap, float(mo.m))
-            self._last = (w.shape, discs, solver, speed, straight, setting,
-                          _setting_key(*setting, speed, solver))
-        _, discs, solver, speed, straight, setting, tag = self._last
-        if straight:
-            _still(w.obs_vel, straight)
-        solver.configure(*setting)  # (nothing to write unless another call changed it)
-        pref = preferred_velocity(w.x, w.goal, speed, mo.dt)  # type: ignore[union-attr]
-        every = len(discs) == len(w.obs_pos)  # all discs (in order): no gather needed
-        v = solver.velocity(w.x, w.v, pref, w.obs_pos if every else w.obs_pos[discs],
-                            w.obs_vel if every else w.obs_vel[discs])
-        # The decision is a pure function of the state: kept for `forces`, which asks for
-        # the same states again when the record is made, instead of asking RVO2 twice.
-        self._memo[tag + w.state_keys()[0]] = (v, *solver.details())
-        return v
+    def _decisions(self, w: World) -> list[tuple[float, float, int, tuple[int, ...]]]:
+        """Every row's decision: a record's rows as its run decided them (by episode and
+        state), any other row evaluated (`_evaluate`)."""
+        n = len(w.x) if w.x.ndim == 2 else 1
+        found: list[Any] = [None] * n
+        if w.episode is not None and w.drive is None and self._memo:
+            memo, e = self._memo, w.episode
+            found = [memo.get((e, key)) for key in w.state_keys()]
+        missing = [r for r, hit in enumerate(found) if hit is None]
+        if missing:
+            for r, d in zip(missing, self._evaluate(w, missing), strict=True):
+                found[r] = d
+        return found
 
     def resultant(self, w: World) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
-        v = self._one(w) if w.x.ndim == 1 else self._rows(w, False)[0]
+        if w.drive is not None:
+            v = self._step(w)
+        else:
+            d = np.array([row[:2] for row in self._decisions(w)])
+            v = d[0] if w.x.ndim == 1 else d
         rho = w.shape.clearance(w.x[..., None, :] - w.obs_pos, w.robot_radius)[0]
         return v, v, rho, False
 
     def forces(self, w: World) -> Forces:
-        v, lines, neigh = self._rows(w, True)
+        rows = self._decisions(w)
+        k = w.obs_pos.shape[-2]
+        v = np.array([row[:2] for row in rows])
+        lines = np.array([float(row[2]) for row in rows])
+        neigh = np.zeros((len(rows), k))
+        for r, row in enumerate(rows):
+            neigh[r, list(row[3])] = 1.0
+        if w.x.ndim == 1:
+            v, lines, neigh = v[0], lines[0], neigh[0]
         return Forces(v, w.clearance()[0], {"velocity": v * self.cfg.length_unit,
                                             "orca_lines": lines, "neighbour": neigh})
+
+
+def _own_outlines(shape: Shape, row: int, polys: Scaled) -> Scaled:
+    """The straight-edged obstacles of episode `row` of a batch: the shapes stacked over
+    episodes keep the first episode's outlines (`geometry.Polygon.stack_episodes`), so an
+    episode whose edges are not those outlines (times its m, as `Shape.scaled` made them)
+    gets its own back from its edges: the starts of its edges up to the zero-length ones
+    that pad them (and the last end, open), in force-law units (scale 1), the same numbers
+    as its outline times m."""
+    parts = (shape.groups if isinstance(shape, Mixed) else
+             [(shape, np.arange(len(getattr(shape, "outlines", ()))))])
+    edges: dict[int, tuple[FloatArray, FloatArray]] = {}
+    for part, idx in parts:
+        if isinstance(part, Polygon) and part.a.ndim == 4:
+            for j, i in enumerate(np.asarray(idx).tolist()):
+                edges[int(i)] = (part.a[row, j], part.b[row, j])
+    out: Scaled = []
+    for i, outline, closed, m in polys:
+        if i in edges:
+            a, b = edges[i]
+            starts = outline if closed else outline[:-1]
+            if not np.array_equal(a[:len(starts)], starts * m) or (
+                    len(a) > len(starts) and not (a[len(starts)] == b[len(starts)]).all()):
+                real = int(np.argmax(np.append((a == b).all(axis=-1), True)))
+                outline = a[:real] if closed else np.concatenate([a[:real], b[real - 1:real]])
+                m = 1.0
+        out.append((i, outline, closed, m))
+    return out
