@@ -164,7 +164,7 @@ class Square(geometry.Shape):
                      inside_axis)
         return g * np.sign(rel + (rel == 0))
 
-    def swept_gap(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
+    def swept_gap(self, rel, disp, inflate=0.0, ends=None):  # type: ignore[no-untyped-def]
         s = np.linspace(0.0, 1.0, 65)  # sampled: a test shape need not be exact
         path = rel[..., None, :] + s[:, None] * disp[..., None, :]
         gaps = self.clearance(np.moveaxis(path, -2, 0), inflate)[0]

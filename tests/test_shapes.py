@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from fuzzapf_cli.geometry import grid as gg
@@ -22,7 +22,7 @@ SEGMENT = np.array([[2, -2], [6, -1]], dtype=float)
 SHAPES = [L_SHAPE, TRIANGLE, POLYLINE, SEGMENT]
 CLOSED = [True, True, False, False]
 A, B = gp.edges_of(SHAPES, CLOSED)
-CLOSED_A = np.array(CLOSED)
+BODY = gp.Polygon(A, B, CLOSED, SHAPES)
 
 coord = st.floats(-5, 10, allow_nan=False)
 
@@ -39,11 +39,33 @@ def _inside_brute(p: np.ndarray, v: np.ndarray) -> bool:
     return bool(Path(v).contains_point(p))
 
 
+def _reference(rel: np.ndarray, a: np.ndarray, b: np.ndarray, closed: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per-edge squared distances (..., k, E), the signed distance (..., k), the nearest
+    point (..., k, 2) and whether inside (..., k), written the plain way, coordinate by
+    coordinate: the projection t = (p − a)·e/|e|² clamped to the edge, q = a + t·e,
+    |p − q|² (the first of equal ones is the nearest), the even-odd crossing count."""
+    px, py = rel[..., None, 0], rel[..., None, 1]
+    ax, ay, ex, ey = a[..., 0], a[..., 1], b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    ee = np.maximum(ex * ex + ey * ey, np.finfo(float).tiny)
+    t = np.clip(((px - ax) * ex + (py - ay) * ey) / ee, 0.0, 1.0)
+    qx, qy = ax + t * ex, ay + t * ey
+    d2 = (px - qx) * (px - qx) + (py - qy) * (py - qy)
+    j = d2.argmin(-1)[..., None]
+    near = np.sqrt(np.take_along_axis(d2, j, -1)[..., 0])
+    point = np.stack([np.take_along_axis(qx, j, -1)[..., 0],
+                      np.take_along_axis(qy, j, -1)[..., 0]], -1)
+    straddle = (ay > py) != (b[..., 1] > py)
+    x_at = ax + (py - ay) * ex / np.where(straddle, ey, 1.0)
+    inside = (np.count_nonzero(straddle & (px < x_at), -1) % 2 == 1) & closed
+    return d2, np.where(inside, -near, near), point, inside
+
+
 @settings(max_examples=60, deadline=None)
 @given(coord, coord)
 def test_distance_matches_dense_boundary_sampling(x: float, y: float) -> None:
     p = np.array([x, y])
-    rho, n_hat = gp.signed_distance(np.broadcast_to(p, (4, 2)), A, B, CLOSED_A)
+    rho, n_hat = BODY.distance(np.broadcast_to(p, (4, 2)))
     for i, (v, c) in enumerate(zip(SHAPES, CLOSED, strict=True)):
         dense = _boundary_samples(v, c)
         d = np.hypot(*(dense - p).T).min()
@@ -53,26 +75,28 @@ def test_distance_matches_dense_boundary_sampling(x: float, y: float) -> None:
         if not c:
             assert rho[i] >= 0
         # the gradient: a small step along it raises ρ by the step length
-        d2, _ = gp.point_segment(p, A[i], B[i])
-        two = np.sort(np.sqrt(d2))
+        two = np.sort(np.sqrt(_reference(np.broadcast_to(p, (4, 2)), A, B, np.array(CLOSED))[0][i]))
         tie = len(two) > 1 and two[1] - two[0] < 1e-3 and not np.allclose(A[i][0], A[i][-1])
         if abs(rho[i]) > 1e-2 and not tie:
             h = 1e-4
-            up, _ = gp.signed_distance(np.broadcast_to(p + h * n_hat[i], (4, 2)), A, B,
-                                       CLOSED_A)
+            up, _ = BODY.distance(np.broadcast_to(p + h * n_hat[i], (4, 2)))
             assert up[i] - rho[i] == pytest.approx(h, rel=1e-3, abs=1e-9)
             assert math.hypot(*n_hat[i]) == pytest.approx(1.0)
 
 
 @settings(max_examples=60, deadline=None)
 @given(coord, coord, st.floats(-6, 6), st.floats(-6, 6), st.floats(0.0, 0.8))
+# on the L's top edge but for 4e-143, whose projection rounds to the vertex: contact at the
+# start by the capsule test, as by the distance (the two once disagreed: no contact at all)
+@example(x=4.328390423517998e-143, y=3.0, dx=1.0, dy=-1.0, r=5e-324)
+@example(x=4.328390423517998e-143, y=3.0, dx=1.0, dy=-1.0, r=1e-300)
 def test_swept_gap_and_first_contact_match_a_dense_path(x, y, dx, dy, r) -> None:
     p = np.broadcast_to(np.array([x, y]), (4, 2))
     d = np.broadcast_to(np.array([dx, dy]), (4, 2))
-    gap, frac = gp.swept_gap(p, d, A, B, CLOSED_A, r)
+    gap, frac = BODY.swept_gap(p, d, r)
     s = np.linspace(0, 1, 3001)
     path = p[None] + s[:, None, None] * d[None]
-    rho_path, _ = gp.signed_distance(path, A, B, CLOSED_A, r)
+    rho_path, _ = BODY.clearance(path, r)
     ends_out = (rho_path[0] > 0) & (rho_path[-1] > 0)
     step = math.hypot(dx, dy) / 3000
     # exact while the path stays outside: the dense minimum is within a sample spacing
@@ -81,7 +105,10 @@ def test_swept_gap_and_first_contact_match_a_dense_path(x, y, dx, dy, r) -> None
     # never above the true minimum; contact (≤ 0) whenever the path touches
     assert np.all(np.where(low > 0, gap <= low + 1e-9, gap <= 1e-12))
     assert np.all((frac >= 0) & (frac <= 1))
-    s0 = gp.first_contact(p, d, A, B, CLOSED_A, r)
+    # given ρ at both ends (as the metrics give them), the same numbers
+    given = BODY.swept_gap(p, d, r, ends=(rho_path[0], rho_path[-1]))
+    assert _bits(given[0]) == _bits(gap) and _bits(given[1]) == _bits(frac)
+    s0 = BODY.first_contact(p, d, r)
     tol = 1e-6 * (1.0 + math.hypot(dx, dy))  # a grazing (double) root keeps half the digits
     for i in range(4):
         touched = np.flatnonzero(rho_path[:, i] < -tol)  # inside by more than rounding
@@ -91,7 +118,7 @@ def test_swept_gap_and_first_contact_match_a_dense_path(x, y, dx, dy, r) -> None
         # contact at s0 and none before it; a zero-width edge crossed between samples is
         # touched by no sample, so the samples may only see a later touch
         assert s0[i] <= s[touched[0]] + 2 / 3000 + 1e-9
-    at, _ = gp.signed_distance(p + s0[:, None] * d, A, B, CLOSED_A, r)
+    at, _ = BODY.clearance(p + s0[:, None] * d, r)
     hit = s0 < 1.0
     assert np.all(np.where(hit, at <= tol, True))
     assert np.all(np.where(hit & (s0 > 0), at >= -tol, True))  # entered, not jumped inside
@@ -100,8 +127,7 @@ def test_swept_gap_and_first_contact_match_a_dense_path(x, y, dx, dy, r) -> None
 
 
 def test_inside_is_negative_and_gradient_points_out() -> None:
-    rho, n_hat = gp.signed_distance(np.array([[0.5, 2.0], [0, 0], [0, 0], [0, 0]]), A, B,
-                                    CLOSED_A)
+    rho, n_hat = BODY.distance(np.array([[0.5, 2.0], [0, 0], [0, 0], [0, 0]]))
     assert rho[0] == pytest.approx(-0.5)
     assert n_hat[0] == pytest.approx([-1.0, 0.0]) or n_hat[0] == pytest.approx([1.0, 0.0])
 
@@ -180,11 +206,13 @@ outline = st.lists(st.tuples(st.integers(-6, 6), st.integers(-6, 6)), min_size=2
 @given(st.lists(st.tuples(outline, st.booleans()), min_size=1, max_size=4),
        st.lists(st.tuples(st.floats(-8, 8), st.floats(-8, 8)), min_size=1, max_size=4),
        st.sampled_from([1, 0.5, 0.25]), st.booleans())
-def test_polygon_fast_path_is_bit_for_bit_the_reference(shapes, points, step, batch) -> None:
-    """Polygon.clearance/gradient/bearing (one batched pass over prepared edges, the inside
-    test only where a point can be inside) give exactly the bits of the reference
-    functions nearest/inside/signed_distance, on grid points (vertices, edges, ties) and
-    off them, for one robot and for a leading batch of episodes."""
+def test_polygon_distance_is_bit_for_bit_the_plain_reference(shapes, points, step,
+                                                             batch) -> None:
+    """Polygon.clearance/gradient/bearing (one batched pass over prepared edges in x/y
+    planes, the inside test only where a point can be inside) give exactly the bits of the
+    plain per-coordinate formulas, on grid points (vertices, edges, ties) and off them, for
+    one robot and for a leading batch of episodes: the same IEEE operations, so ties
+    between equally near edges (symmetric scenes) break the same way."""
     vs = [np.array(v, dtype=float) * step for v, _ in shapes]
     closed = [c and len(v) >= 3 for (_, c), v in zip(shapes, vs, strict=True)]
     a, b = gp.edges_of(vs, closed)
@@ -196,13 +224,18 @@ def test_polygon_fast_path_is_bit_for_bit_the_reference(shapes, points, step, ba
         a, b = np.stack([a, a * 0.5, a]), np.stack([b, b * 0.5, b])
     shape = gp.Polygon(a, b, closed, vs)
     rho, part = shape.clearance(rel, 0.25)
-    want_rho, want_n = gp.signed_distance(rel, a, b, np.array(closed), 0.25)
-    assert _bits(rho) == _bits(want_rho)
-    assert _bits(shape.gradient(rel, part)) == _bits(want_n)
-    _, q = gp.nearest(rel, a, b)
-    assert _bits(shape.bearing(rel.copy())) == _bits(q - rel)  # the memo's hit
+    _, want, point, inside = _reference(rel, a, b, np.array(closed))
+    assert _bits(rho) == _bits(want - 0.25)
+    off = rel - point
+    n_hat = off / np.maximum(np.abs(want), np.finfo(float).tiny)[..., None]
+    n_hat = np.where(inside[..., None], -n_hat, n_hat)
+    assert _bits(np.ascontiguousarray(shape.gradient(rel, part))) == _bits(n_hat)
+    assert _bits(shape.bearing(rel.copy())) == _bits(point - rel)  # the memo's hit
     shape._memo = None
-    assert _bits(shape.bearing(rel)) == _bits(q - rel)
+    assert _bits(shape.bearing(rel)) == _bits(point - rel)
+    # and beside the exact bits, the meaning: ∂ρ/∂X a unit vector off the boundary
+    norm = np.hypot(n_hat[..., 0], n_hat[..., 1])
+    assert np.all(np.where(want != 0, np.abs(norm - 1.0) <= 1e-12, norm == 0.0))
 
 
 @settings(max_examples=80, deadline=None)
@@ -269,10 +302,10 @@ def test_influence_outline_lies_on_rho0_and_closes(v, closed, perimeter) -> None
     bodies the exact perimeter of the offset curve up to the chords."""
     r = 1.5
     seg = gp.influence_outline(v, closed, r)
-    a, b = gp.edges_of([v], [closed])
-    rho, _ = gp.signed_distance(seg.reshape(-1, 1, 2), a, b, np.array([closed]))
+    body = gp.Polygon.from_vertices(v, closed)
+    rho, _ = body.clearance(seg.reshape(-1, 1, 2))
     assert np.abs(rho - r).max() < 1e-7
-    mid, _ = gp.signed_distance(seg.mean(axis=1)[:, None, :], a, b, np.array([closed]))
+    mid, _ = body.clearance(seg.mean(axis=1)[:, None, :])
     sagitta = r * (1 - math.cos(math.pi / 24))
     assert mid.min() >= r - sagitta - 1e-9 and mid.max() <= r + 1e-9
     ends = np.round(seg.reshape(-1, 2), 6)

@@ -9,8 +9,10 @@ radius `inflate` (a scalar or (...,)):
 * `distance(rel, inflate)` → ρ (..., k), the surface-to-surface distance between the robot
   disc and the body (≤ 0 on contact), and ∂ρ/∂X (..., k, 2), its gradient: the unit normal
   from the nearest body point toward the robot (eqs 2, 4–7; the zero vector where undefined);
-* `swept_gap(rel, disp, inflate)` → the smallest ρ while `rel` moves to `rel + disp` in a
-  straight line (both bodies move uniformly within a step), and when (fraction of the step);
+* `swept_gap(rel, disp, inflate, ends=None)` → the smallest ρ while `rel` moves to
+  `rel + disp` in a straight line (both bodies move uniformly within a step), and when
+  (fraction of the step); `ends`, when the caller has them, are ρ at both ends (what
+  `clearance` gives there), which a shape may use instead of computing them again;
 * `first_contact(rel, disp, inflate)` → the first fraction of the step at which ρ = 0;
 * `reach()` → (k,) the distance from the reference point to the farthest body point (plot
   extents, zoom boxes); `bounds(i)` obstacle i's box around it (where a figure names it);
@@ -80,7 +82,8 @@ class Shape:
         polygons (ORCA's static obstacles); None for bodies without one (discs)."""
         return None
 
-    def swept_gap(self, rel: FloatArray, disp: FloatArray, inflate: ArrayLike = 0.0
+    def swept_gap(self, rel: FloatArray, disp: FloatArray, inflate: ArrayLike = 0.0,
+                  ends: tuple[FloatArray, FloatArray] | None = None
                   ) -> tuple[FloatArray, FloatArray]:
         raise NotImplementedError
 
@@ -185,10 +188,11 @@ class Mixed(Shape):
         shape, j = self._locate(i)
         return shape.bounds(j)
 
-    def swept_gap(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
+    def swept_gap(self, rel, disp, inflate=0.0, ends=None):  # type: ignore[no-untyped-def]
         out_gap, out_frac = np.empty(rel.shape[:-1]), np.empty(rel.shape[:-1])
         for shape, idx in self.groups:
-            gap, frac = shape.swept_gap(rel[..., idx, :], disp[..., idx, :], inflate)
+            mine = None if ends is None else (ends[0][..., idx], ends[1][..., idx])
+            gap, frac = shape.swept_gap(rel[..., idx, :], disp[..., idx, :], inflate, mine)
             out_gap[..., idx], out_frac[..., idx] = gap, frac
         return out_gap, out_frac
 
@@ -271,7 +275,7 @@ def min_swept_gap(shape: Shape, rel: FloatArray, disp: FloatArray, inflate: Arra
     rows = (bound <= below + margin).any(axis=-1)
     if not rows.any():
         return below
-    gap, _ = shape.swept_gap(rel[rows], disp[rows], inflate)
+    gap, _ = shape.swept_gap(rel[rows], disp[rows], inflate, (rho_start[rows], rho_end[rows]))
     return min(below, float(gap.min()))
 
 

@@ -31,9 +31,11 @@ class Disc(Shape):
         # rel is exactly 0 wherever the distance is, so the tiny floor gives the zero vector
         return rel / np.maximum(partial, TINY)[..., None]
 
-    def swept_gap(self, rel: FloatArray, disp: FloatArray, inflate: ArrayLike = 0.0
+    def swept_gap(self, rel: FloatArray, disp: FloatArray, inflate: ArrayLike = 0.0,
+                  ends: tuple[FloatArray, FloatArray] | None = None
                   ) -> tuple[FloatArray, FloatArray]:
-        """Closest approach of rel + s·disp, s in [0, 1], to the centre (closed form)."""
+        """Closest approach of rel + s·disp, s in [0, 1], to the centre (closed form, so
+        `ends` are not needed)."""
         dd = disp[..., 0] * disp[..., 0] + disp[..., 1] * disp[..., 1]
         ad = rel[..., 0] * disp[..., 0] + rel[..., 1] * disp[..., 1]
         frac = np.clip(-ad / np.maximum(dd, 1e-300), 0.0, 1.0)

@@ -283,10 +283,11 @@ class Grid(Shape):
         rv = np.where(inner, at(sv), ra)
         return (a, b, ra, rb, sv, rv, lin, curv) if coefficients else (a, b, ra, rb, sv, rv)
 
-    def swept_gap(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
+    def swept_gap(self, rel, disp, inflate=0.0, ends=None):  # type: ignore[no-untyped-def]
         """The smallest ρ along the step and where: exact (to rounding) for the bilinear
         field, which is one quadratic in s between the cell-centre lines the path crosses
-        (its minimum at a piece's end or vertex)."""
+        (its minimum at a piece's end or vertex; the ends are in the one field lookup of
+        every piece's ends and middles, so `ends` are not needed)."""
         a, b, ra, rb, sv, rv = self._pieces(rel, disp, inflate)
         cand = np.concatenate([ra, rv, rb[-1:]])
         where = np.concatenate([a, sv, b[-1:]])

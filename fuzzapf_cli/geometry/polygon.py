@@ -4,8 +4,13 @@ rectangles among them), as pure vectorized functions of their edges (docs/model.
 
 k obstacles are given as edge arrays in their own frame (relative to each obstacle's
 reference point): `a`, `b` (k, E, 2) the end points of each edge, shorter lists padded
-with zero-length edges at a vertex (they change no minimum and cross no ray), and `closed`
-(k,) whether the edges bound an interior (polygons) or not (segments, polylines).
+with zero-length edges at the outline's last vertex (they change no minimum and cross no
+ray), and `closed` (k,) whether the edges bound an interior (polygons) or not (segments,
+polylines). The computations run on them prepared once (`Edges`) in planes: an x and a y
+array (..., k, E) side by side along a leading axis of 2, so that one numpy call handles
+both coordinates of every edge of every obstacle (the cost of a step is the number of
+calls, not their size) — each value still computed by the same IEEE operations as the
+plain per-coordinate formulas (no fused multiply-add), so results do not depend on how.
 
 * ρ: the distance to the nearest boundary point, negative inside a closed polygon (even-odd
   rule, so concave and even self-crossing outlines have a definite inside);
@@ -36,7 +41,8 @@ _clip = getattr(getattr(np, "_core", None), "umath", np).clip
 
 def edges_of(vertices: list[FloatArray], closed: list[bool]) -> tuple[FloatArray, FloatArray]:
     """Edge arrays (k, E, 2) for k vertex lists (each (n, 2), n ≥ 2): consecutive vertices,
-    plus last → first for a closed outline; padded with zero-length edges."""
+    plus last → first for a closed outline; padded with zero-length edges at the last
+    edge's end, so that the start points and the last end are every vertex."""
     starts, ends = [], []
     for v, c in zip(vertices, closed, strict=True):
         v = np.asarray(v, dtype=np.float64)
@@ -48,7 +54,7 @@ def edges_of(vertices: list[FloatArray], closed: list[bool]) -> tuple[FloatArray
     b = np.empty((len(starts), e, 2))
     for i, (s, t) in enumerate(zip(starts, ends, strict=True)):
         a[i, : len(s)], b[i, : len(t)] = s, t
-        a[i, len(s):], b[i, len(t):] = s[-1], s[-1]  # zero length: never crosses a ray
+        a[i, len(s):], b[i, len(t):] = t[-1], t[-1]  # zero length: never crosses a ray
     return a, b
 
 
@@ -60,78 +66,57 @@ def _cross(p: FloatArray, q: FloatArray) -> FloatArray:
     return p[..., 0] * q[..., 1] - p[..., 1] * q[..., 0]
 
 
-def point_segment(p: FloatArray, a: FloatArray, b: FloatArray
-                  ) -> tuple[FloatArray, FloatArray]:
-    """Squared distance from points p to segments ab (broadcast, ..., 2) and the parameter
-    t in [0, 1] of the nearest point a + t(b − a)."""
-    e = b - a
-    ee = _dot(e, e)
-    t = np.clip(_dot(p - a, e) / np.maximum(ee, _TINY), 0.0, 1.0)
-    q = a + t[..., None] * e
-    d = p - q
-    return _dot(d, d), t
-
-
-def inside(rel: FloatArray, a: FloatArray, b: FloatArray, closed: BoolArray) -> BoolArray:
-    """Even-odd test of points rel (..., k, 2) against k outlines (k, E, 2); False for
-    outlines that are not closed. A point on an edge may read either way."""
-    px, py = rel[..., 0:1], rel[..., 1:2]
-    ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
-    straddle = (ay > py) != (by > py)
-    # x of the edge at the point's height; the division is safe where the edge straddles
-    dy = np.where(straddle, by - ay, 1.0)
-    x_at = ax + (py - ay) * (bx - ax) / dy
-    crossings = np.count_nonzero(straddle & (px < x_at), axis=-1)
-    return (crossings % 2 == 1) & closed
-
-
-def nearest(rel: FloatArray, a: FloatArray, b: FloatArray
-            ) -> tuple[FloatArray, FloatArray]:
-    """Distance (..., k) from rel (..., k, 2) to the nearest point of each obstacle's edges,
-    and that point (..., k, 2)."""
-    px, py = rel[..., 0:1], rel[..., 1:2]  # (..., k, 1) against the edges (..., k, E)
-    ax, ay = a[..., 0], a[..., 1]
-    ex, ey = b[..., 0] - ax, b[..., 1] - ay
-    ee = ex * ex + ey * ey
-    t = ((px - ax) * ex + (py - ay) * ey) / np.maximum(ee, _TINY)
-    np.clip(t, 0.0, 1.0, out=t)
-    qx, qy = ax + t * ex, ay + t * ey
-    dx, dy = px - qx, py - qy
-    d2 = dx * dx + dy * dy
-    j = np.argmin(d2, axis=-1)[..., None]
-    d2j = np.take_along_axis(d2, j, axis=-1)[..., 0]
-    q = np.stack([np.take_along_axis(qx, j, axis=-1)[..., 0],
-                  np.take_along_axis(qy, j, axis=-1)[..., 0]], axis=-1)
-    return np.sqrt(d2j), q
-
-
-def signed_distance(rel: FloatArray, a: FloatArray, b: FloatArray, closed: BoolArray,
-                    inflate: float | FloatArray = 0.0) -> tuple[FloatArray, FloatArray]:
-    """ρ (..., k) (negative inside a closed outline) minus `inflate`, and ∂ρ/∂X (..., k, 2),
-    the unit vector from the nearest boundary point toward rel, reversed inside; the zero
-    vector on the boundary itself."""
-    dist, q = nearest(rel, a, b)
-    ins = inside(rel, a, b, closed)
-    off = rel - q
-    n_hat = off / np.maximum(dist, _TINY)[..., None]
-    n_hat = np.where(ins[..., None], -n_hat, n_hat)
-    return np.where(ins, -dist, dist) - inflate, n_hat
+def _planes(p: FloatArray, ed: Edges) -> FloatArray:
+    """Points (..., 2) as planes (2, ..., 1) (a view, one more axis for the edges), with as
+    many axes as `ed`'s planes broadcast against (see `Edges.like`)."""
+    out = np.moveaxis(p, -1, 0)[..., None]
+    extra = ed.a.ndim - out.ndim
+    return out.reshape((2,) + (1,) * extra + out.shape[1:]) if extra > 0 else out
 
 
 class Edges:
-    """Edge data of k outlines prepared once for `closest`: the coordinates of the start
-    points and edge vectors as separate contiguous arrays (..., k, E), |e|² floored as
-    `nearest` floors it, and per outline a bound on how deep inside a point can be."""
+    """Edge data of k outlines prepared once, in planes (2, ..., k, E) (x then y): start
+    points `a`, edge vectors `e`, `ee` = |e|² floored at the smallest normal float (so a
+    zero-length edge projects to its start), `ce` = e/|e|² (p's projection parameter on an
+    edge is (p − a)·ce, 0 at a, 1 at b, for `first_contact`), `n` the unit normals (NaN for
+    zero-length edges, which have no line), the vertices `v` (2, ..., k, E + 1) (the start
+    points and the last end point), `by` for the even-odd test, `closed`, and per outline a
+    bound `inner` on how far inside a point can be from the edges."""
 
-    __slots__ = ("a", "ax", "ay", "by", "e", "ee", "ex", "ey", "inner")
+    __slots__ = ("a", "by", "ce", "closed", "e", "ee", "inner", "lead", "n", "rows", "spread",
+                 "v")
+
+    def like(self, p: FloatArray, *planes: FloatArray) -> tuple[FloatArray, ...]:
+        """`planes` (each (2, ..., E')) with as many axes as points `p` (2, ..., 1) from
+        `_planes`: the plane axis stays first, so ones go in after it."""
+        extra = p.ndim - self.a.ndim
+        if extra <= 0:
+            return planes
+        return tuple(x.reshape((2,) + (1,) * extra + x.shape[1:]) for x in planes)
 
     def __init__(self, a: FloatArray, b: FloatArray, closed: BoolArray) -> None:
-        self.a = np.ascontiguousarray(a)
-        self.e = b - a
-        self.ax, self.ay = self.a[..., 0].copy(), self.a[..., 1].copy()
-        self.ex, self.ey = self.e[..., 0].copy(), self.e[..., 1].copy()
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        e = b - a
+        self.a = np.ascontiguousarray(np.moveaxis(a, -1, 0))
+        self.e = np.ascontiguousarray(np.moveaxis(e, -1, 0))
+        ex, ey = self.e
+        raw = ex * ex + ey * ey
+        self.ee = np.maximum(raw, _TINY)
+        self.ce = self.e / self.ee
+        with np.errstate(divide="ignore", invalid="ignore"):
+            length = np.where(raw > 0.0, np.sqrt(raw), np.nan)
+            self.n = np.stack([-ey / length, ex / length])
+        self.v = np.concatenate([self.a, np.moveaxis(b[..., -1:, :], -1, 0)], axis=-1)
         self.by = np.ascontiguousarray(b[..., 1])
-        self.ee = np.maximum(self.ex * self.ex + self.ey * self.ey, _TINY)
+        self.closed = np.asarray(closed, dtype=bool)
+        # for `closest` with one point per outline: where each plane entry of every edge
+        # finds its coordinate in the points' flat array, and each row's first flat index
+        self.lead = a.shape[:-2]  # (..., k)
+        count, width = int(np.prod(self.lead)), a.shape[-2]
+        point = np.repeat(np.arange(count, dtype=np.intp) * 2, width).reshape(a.shape[:-1])
+        self.spread = np.stack([point, point + 1])
+        self.rows = _row_starts(self.lead, width)
         # A point inside an outline (even-odd) at distance d from its edges is the centre of
         # a disc of radius d inside it, so 2d <= the bounding box's smaller side; the margin
         # covers the even-odd test's rounding (relative to the coordinates).
@@ -139,23 +124,36 @@ class Edges:
         lo, hi = ends.min(axis=-2), ends.max(axis=-2)
         size = np.minimum(hi[..., 0] - lo[..., 0], hi[..., 1] - lo[..., 1])
         scale = np.abs(ends).max(axis=(-2, -1))
-        self.inner = np.where(closed, 0.5 * size + 1e-9 * (1.0 + scale), -np.inf)
+        self.inner = np.where(self.closed, 0.5 * size + 1e-9 * (1.0 + scale), -np.inf)
 
 
-_ROWS: dict[tuple[int, int], NDArray[np.intp]] = {}
+_ROWS: dict[tuple[tuple[int, ...], int], NDArray[np.intp]] = {}
 
 
-def _row_starts(n: int, e: int) -> NDArray[np.intp]:
-    """0, e, 2e, ...: the flat index of each row's first edge (cached per size)."""
-    got = _ROWS.get((n, e))
+def _row_starts(shape: tuple[int, ...], e: int) -> NDArray[np.intp]:
+    """The flat index of each row's first element, rows of e elements in an array of
+    `shape` + (e,) (cached per shape)."""
+    got = _ROWS.get((shape, e))
     if got is None:
-        got = _ROWS[(n, e)] = np.arange(n, dtype=np.intp) * e
+        if len(_ROWS) > 64:  # batches of many sizes: keep the cache small
+            _ROWS.clear()
+        got = _ROWS[(shape, e)] = (np.arange(int(np.prod(shape)), dtype=np.intp)
+                                   * e).reshape(shape)
     return got
 
 
+def _argmin(values: FloatArray) -> NDArray[np.intp]:
+    """The flat index of each row's smallest value (the first of equal ones) in `values`
+    (..., E)."""
+    flat = values.argmin(axis=-1)
+    flat += _row_starts(flat.shape, values.shape[-1])
+    return flat
+
+
 class Nearest:
-    """What `closest` found: `dist` (..., k), `off` = rel − nearest point (..., k, 2),
-    `inside` (..., k) or None when no point can be inside; `point()` the nearest point."""
+    """What `closest` found: `dist` (..., k) to the nearest boundary point, `off` = rel −
+    that point (..., k, 2), `inside` (..., k) or None when no point can be inside;
+    `point()` the nearest point itself."""
 
     __slots__ = ("_flat", "_q", "dist", "inside", "off")
 
@@ -164,131 +162,152 @@ class Nearest:
         self.dist, self.off, self.inside, self._q, self._flat = dist, off, inside, q, flat
 
     def point(self) -> FloatArray:
-        return self._q.reshape(-1, 2)[self._flat].reshape(self.off.shape)
+        return np.moveaxis(self._q.reshape(2, -1)[:, self._flat], 0, -1)
+
+    def signed(self) -> FloatArray:
+        """ρ before the robot's radius: the distance, negative inside."""
+        return self.dist if self.inside is None else np.where(self.inside, -self.dist,
+                                                              self.dist)
 
 
 def closest(rel: FloatArray, ed: Edges) -> Nearest:
-    """`nearest` and `inside` in one pass over prepared edges, bit for bit the same numbers
-    (the same operations on the same values, in as few numpy calls as that allows): the
-    edges of every obstacle in one batch, the nearest picked by flat index, and the
-    even-odd test only where a point can be inside (`Edges.inner`, exact)."""
-    w = rel[..., None, :] - ed.a
-    w *= ed.e
-    t = w[..., 0] + w[..., 1]  # (p − a)·e
+    """The nearest boundary point of each outline to rel (..., k, 2): every edge of every
+    obstacle in one batch (the projection t = (p − a)·e/|e|² clamped to [0, 1], the point
+    a + t·e, d = p − it), the nearest (smallest |d|², the first of equal ones) picked by
+    flat index, and the even-odd inside test only where a point can be inside
+    (`Edges.inner`, exact)."""
+    if rel.shape[:-1] == ed.lead:  # one point per outline: a gather beats a broadcast
+        p = rel.reshape(-1)[ed.spread]  # (2, ..., k, E)
+        flat_rows = ed.rows
+        a, e = ed.a, ed.e
+    else:
+        p = _planes(rel, ed)
+        flat_rows = None
+        a, e = ed.like(p, ed.a, ed.e)
+    w = p - a
+    w *= e
+    t = w[0] + w[1]
     t /= ed.ee
     _clip(t, 0.0, 1.0, out=t)
-    q = np.multiply(t[..., None], ed.e, out=w)
-    q += ed.a  # a + t·e
-    d = rel[..., None, :] - q
+    q = np.multiply(t, e, out=w if w.shape[1:] == t.shape else None)
+    q += a
+    d = p - q
     sq = d * d
-    d2 = sq[..., 0] + sq[..., 1]
-    j = d2.argmin(axis=-1)
-    flat = j.reshape(-1) + _row_starts(j.size, d2.shape[-1])
-    dist = np.sqrt(d2.reshape(-1)[flat]).reshape(j.shape)
-    off = d.reshape(-1, 2)[flat].reshape(rel.shape)
-    maybe = dist <= ed.inner
+    d2 = sq[0] + sq[1]
+    if flat_rows is None:
+        flat = _argmin(d2)
+    else:
+        flat = d2.argmin(axis=-1)
+        flat += flat_rows
+    dist = np.sqrt(d2.reshape(-1)[flat])
+    off = np.moveaxis(d.reshape(2, -1)[:, flat], 0, -1)
     ins = None
-    if maybe.any():
+    maybe = dist <= ed.inner
+    if np.count_nonzero(maybe):
         ins = _even_odd(rel[..., 0:1], rel[..., 1:2], ed) & maybe
     return Nearest(dist, off, ins, q, flat)
 
 
 def _even_odd(px: FloatArray, py: FloatArray, ed: Edges) -> BoolArray:
-    """`inside`'s crossing test on prepared edges (same operations), ignoring `closed`
-    (the caller's `Edges.inner` is −inf for open outlines)."""
-    ax, ay = ed.ax, ed.ay
+    """The even-odd crossing test of points (px, py) (..., k, 1) against the outlines,
+    ignoring `closed` (the caller masks open outlines)."""
+    ax, ay = ed.a
+    ex, ey = ed.e
     straddle = (ay > py) != (ed.by > py)
-    dy = np.where(straddle, ed.ey, 1.0)  # ey = by − ay
-    x_at = ax + (py - ay) * ed.ex / dy
+    # x of the edge at the point's height; the division is safe where the edge straddles
+    dy = np.where(straddle, ey, 1.0)  # ey = by − ay
+    x_at = ax + (py - ay) * ex / dy
     return np.count_nonzero(straddle & (px < x_at), axis=-1) % 2 == 1
 
 
-def _segment_segment(p0: FloatArray, d: FloatArray, a: FloatArray, b: FloatArray
-                     ) -> tuple[FloatArray, FloatArray]:
-    """Distance between the path p0 + s·d (s in [0, 1]) and segments ab, and the s of the
-    closest approach (the first crossing when they cross). Broadcast over (..., 2)."""
-    e = b - a
-    denom = _cross(d, e)
-    w = a - p0
-    par = np.abs(denom) <= 1e-300
-    safe = np.where(par, 1.0, denom)
-    s_x = _cross(w, e) / safe
-    t_x = _cross(w, d) / safe
-    crosses = ~par & (s_x >= 0.0) & (s_x <= 1.0) & (t_x >= 0.0) & (t_x <= 1.0)
-    # otherwise the minimum is at an end point of one of the two segments
-    d_p0, _ = point_segment(p0, a, b)
-    d_p1, _ = point_segment(p0 + d, a, b)
-    d_a, s_a = point_segment(a, p0, p0 + d)
-    d_b, s_b = point_segment(b, p0, p0 + d)
-    cand = np.stack([d_p0, d_p1, d_a, d_b], axis=-1)
-    s_cand = np.stack([np.zeros_like(d_p0), np.ones_like(d_p1), s_a, s_b], axis=-1)
-    pick = np.argmin(cand, axis=-1)[..., None]
-    dist = np.sqrt(np.take_along_axis(cand, pick, axis=-1)[..., 0])
-    s = np.take_along_axis(s_cand, pick, axis=-1)[..., 0]
-    return np.where(crosses, 0.0, dist), np.where(crosses, s_x, s)
+def _edge_axis(r: FloatArray | float) -> FloatArray | float:
+    """A radius broadcast against (..., k) with one more axis for the edges."""
+    return np.asarray(r, dtype=np.float64)[..., None] if np.ndim(r) else r
 
 
-def swept_gap(rel: FloatArray, disp: FloatArray, a: FloatArray, b: FloatArray,
-              closed: BoolArray, inflate: float | FloatArray = 0.0
+def swept_gap(rel: FloatArray, disp: FloatArray, ed: Edges, inflate: float | FloatArray = 0.0,
+              ends: tuple[FloatArray, FloatArray] | None = None
               ) -> tuple[FloatArray, FloatArray]:
     """Smallest ρ (..., k) while rel moves to rel + disp, and when (fraction of the step).
 
-    Exact while the path stays outside (it cannot enter an outline without crossing an
-    edge): min over edges of the segment–segment distance, minus `inflate`. A path that
-    crosses an edge gets −inflate, and one with an end inside a closed outline that end's
-    (negative) ρ: then the sign (contact) is right and the depth an upper bound."""
-    dist, s = _segment_segment(rel[..., None, :], disp[..., None, :], a, b)
-    j = np.argmin(dist, axis=-1)[..., None]
-    gap = np.take_along_axis(dist, j, axis=-1)[..., 0] - inflate
-    frac = np.take_along_axis(s, j, axis=-1)[..., 0]
-    rho0, _ = signed_distance(rel, a, b, closed, inflate)
-    rho1, _ = signed_distance(rel + disp, a, b, closed, inflate)
-    start_worse = (rho0 < gap) & (rho0 <= rho1)
-    end_worse = (rho1 < gap) & ~start_worse
-    gap = np.where(start_worse, rho0, np.where(end_worse, rho1, gap))
-    frac = np.where(start_worse, 0.0, np.where(end_worse, 1.0, frac))
+    The segment–segment distance between the path and the edges, minimised over edges, is
+    the least of: the distances of the path's two ends to the edges (ρ at both ends,
+    `ends` = (ρ(rel), ρ(rel + disp)) minus `inflate` when the caller has them), the
+    distances of the vertices to the path, and 0 where the path crosses an edge. Exact
+    while the path stays outside (it cannot enter an outline without crossing an edge); a
+    path that crosses an edge gets −inflate, one with an end inside a closed outline that
+    end's (negative) ρ: then the sign (contact) is right and the depth an upper bound."""
+    if ends is None:
+        ends = (closest(rel, ed).signed() - inflate,
+                closest(rel + disp, ed).signed() - inflate)
+    p0, d = _planes(rel, ed), _planes(disp, ed)
+    v, a = ed.like(p0, ed.v, ed.a)
+    dx, dy = d
+    dd = np.maximum(dx * dx + dy * dy, _TINY)
+    # each vertex against the path: the nearest path parameter, clamped, and the distance
+    u = v - p0
+    ux, uy = u
+    s = (ux * dx + uy * dy) / dd
+    _clip(s, 0.0, 1.0, out=s)
+    u -= s * d
+    sq = u * u
+    flat = _argmin(sq[0] + sq[1])
+    vert = np.sqrt((sq[0] + sq[1]).reshape(-1)[flat]) - inflate
+    s_vert = s.reshape(-1)[flat]
+    # each edge against the path: where they cross (the first crossing)
+    wx, wy = a - p0
+    ex, ey = ed.e
+    denom = dx * ey - dy * ex  # d × e
+    par = np.abs(denom) <= 1e-300
+    safe = np.where(par, 1.0, denom)
+    s_x = (wx * ey - wy * ex) / safe  # (a − p0) × e / (d × e)
+    t_x = (wx * dy - wy * dx) / safe  # (a − p0) × d / (d × e)
+    crosses = ~par & (s_x >= 0.0) & (s_x <= 1.0) & (t_x >= 0.0) & (t_x <= 1.0)
+    first = np.where(crosses, s_x, np.inf).min(axis=-1)
+    rho0, rho1 = ends
+    gap, frac = rho0, np.zeros(np.shape(rho0))
+    for cand, at in ((rho1, 1.0), (vert.reshape(np.shape(first)), s_vert.reshape(np.shape(first))),
+                     (np.where(first <= 1.0, -inflate, np.inf), first)):
+        lower = cand < gap
+        gap, frac = np.where(lower, cand, gap), np.where(lower, at, frac)
     return gap, frac
 
 
-def _ray_circle(p0: FloatArray, d: FloatArray, c: FloatArray, r: FloatArray | float
-                ) -> FloatArray:
-    """Smallest s ≥ 0 with |p0 + s·d − c| = r (entering), +inf if never."""
-    w = p0 - c
-    dd = _dot(d, d)
-    wd = _dot(w, d)
-    cc = _dot(w, w) - r * r
-    disc = wd * wd - dd * cc
-    s = (-wd - np.sqrt(np.maximum(disc, 0.0))) / np.maximum(dd, _TINY)
-    return np.where((disc >= 0.0) & (dd > 0.0) & (s >= 0.0), s, np.inf)
-
-
-def first_contact(rel: FloatArray, disp: FloatArray, a: FloatArray, b: FloatArray,
-                  closed: BoolArray, inflate: float | FloatArray = 0.0) -> FloatArray:
+def first_contact(rel: FloatArray, disp: FloatArray, ed: Edges,
+                  inflate: float | FloatArray = 0.0) -> FloatArray:
     """The first fraction of the step (..., k) at which ρ = 0: where the moving point enters
-    the union of the edges' capsules of radius `inflate` (end circles and side strips,
-    closed form); 0 if it starts in contact, 1 if it never touches. `inflate` is a scalar
-    or broadcasts against (..., k)."""
-    # `inflate` broadcasts against (..., k); one more axis for the edges
-    r = np.asarray(inflate, dtype=np.float64)[..., None] if np.ndim(inflate) else inflate
-    p0, d = rel[..., None, :], disp[..., None, :]
-    hits = np.minimum(_ray_circle(p0, d, a, r), _ray_circle(p0, d, b, r))
-    e = b - a
-    length = np.sqrt(_dot(e, e))
-    nrm = np.stack([-e[..., 1], e[..., 0]], axis=-1) / np.maximum(length, _TINY)[..., None]
-    h0 = _dot(p0 - a, nrm)
-    hd = _dot(d, nrm)
-    for side in (1.0, -1.0):  # the strip's two long sides, at h = ±r
-        safe = np.where(hd == 0.0, 1.0, hd)
-        # nearly parallel: s overflows to ±inf and t to nan, and `ok` rejects both
-        with np.errstate(over="ignore", invalid="ignore"):
-            s = (side * r - h0) / safe
-            s = np.where(hd != 0.0, s, 0.0)  # parallel to the side: never enters through it
-            t = _dot(p0 + s[..., None] * d - a, e) / np.maximum(length * length, _TINY)
-        ok = (hd != 0.0) & (s >= 0.0) & (t >= 0.0) & (t <= 1.0) & (side * h0 >= r)
-        hits = np.minimum(hits, np.where(ok, s, np.inf))
-    s = np.min(hits, axis=-1)
-    rho0, _ = signed_distance(rel, a, b, closed, inflate)
-    return np.where(rho0 <= 0.0, 0.0, np.minimum(s, 1.0))
+    the union of the edges' capsules of radius `inflate` (end circles round the vertices
+    and side strips, closed form); 0 if it starts in one — by the same quantities as the
+    entry (within `inflate` of an edge's line and its projection on the edge, or of a
+    vertex) — or inside a closed outline, 1 if it never touches. `inflate` is a scalar or
+    broadcasts against (..., k)."""
+    r = _edge_axis(inflate)
+    p0, d = _planes(rel, ed), _planes(disp, ed)
+    v, a = ed.like(p0, ed.v, ed.a)
+    dx, dy = d
+    wx, wy = p0 - a
+    (cx, cy), (nx, ny) = ed.ce, ed.n
+    t0, td = wx * cx + wy * cy, dx * cx + dy * cy  # position along each edge, its rate
+    h0, hd = wx * nx + wy * ny, dx * nx + dy * ny  # signed distance from its line, its rate
+    ah = np.abs(h0)
+    # through the long side the start is beyond (|h0| > r): where h = ±r, within the edge
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s_side = (np.copysign(r, h0) - h0) / hd
+        t_at = t0 + s_side * td
+    side = (ah > r) & (s_side >= 0.0) & (t_at >= 0.0) & (t_at <= 1.0)
+    hits = np.where(side, s_side, np.inf).min(axis=-1)
+    # through a vertex's circle: the smaller root of |u + s·d|² = r², u = p0 − vertex
+    ux, uy = p0 - v
+    dd = dx * dx + dy * dy
+    ud = ux * dx + uy * dy
+    cc = ux * ux + uy * uy - r * r
+    disc = ud * ud - dd * cc
+    s_c = (-ud - np.sqrt(np.maximum(disc, 0.0))) / np.maximum(dd, _TINY)
+    circle = (disc >= 0.0) & (dd > 0.0) & (s_c >= 0.0)
+    hits = np.minimum(hits, np.where(circle, s_c, np.inf).min(axis=-1))
+    start = (((ah <= r) & (t0 >= 0.0) & (t0 <= 1.0)).any(axis=-1) | (cc <= 0.0).any(axis=-1)
+             | (_even_odd(rel[..., 0:1], rel[..., 1:2], ed) & ed.closed))
+    return np.where(start, 0.0, np.minimum(hits, 1.0))
 
 
 def influence_outline(v: FloatArray, closed: bool, influence: float,
@@ -308,6 +327,7 @@ def influence_outline(v: FloatArray, closed: bool, influence: float,
     if not (r > 0.0 and np.isfinite(r)):
         return np.zeros((0, 2, 2))
     a, b = edges_of([v], [closed])
+    body = Polygon(a, b, [closed], [v])
     e = b[0] - a[0]
     length = np.hypot(e[:, 0], e[:, 1])
     real = length > 0.0
@@ -316,11 +336,10 @@ def influence_outline(v: FloatArray, closed: bool, influence: float,
     p1 = np.concatenate([b[0][real] + nrm, b[0][real] - nrm])
     centres = np.unique(v, axis=0)
     tol = 1e-9 * (1.0 + r + float(np.abs(v).max()))
-    closed_a = np.array([closed])
 
     def on(points: FloatArray) -> BoolArray:
         """Where points (..., 2) lie on the boundary: ρ = ρ0 (to rounding)."""
-        rho, _ = signed_distance(points.reshape(-1, 1, 2), a, b, closed_a)
+        rho, _ = body.clearance(points.reshape(-1, 1, 2))
         return (np.abs(rho[:, 0] - r) <= tol).reshape(points.shape[:-1])
 
     def line(t: FloatArray, i: NDArray[np.intp]) -> FloatArray:
@@ -438,7 +457,7 @@ def _pad_edges(a: FloatArray, b: FloatArray, e: int) -> tuple[FloatArray, FloatA
     if a.shape[-2] == e:
         return a, b
     extra = e - a.shape[-2]
-    fill = np.repeat(a[..., -1:, :], extra, axis=-2)
+    fill = np.repeat(b[..., -1:, :], extra, axis=-2)  # at the last vertex, as `edges_of`
     return np.concatenate([a, fill], axis=-2), np.concatenate([b, fill], axis=-2)
 
 
@@ -468,22 +487,24 @@ class Polygon(Shape):
         a, b = edges_of([v], [closed])
         return cls(a, b, [closed], [v])
 
-    def _nearest(self, rel: FloatArray) -> Nearest:
+    def edges(self) -> Edges:
+        """The edges prepared for the computations (once per shape)."""
         if self._edges is None:
             self._edges = Edges(self.a, self.b, self.closed)
+        return self._edges
+
+    def _nearest(self, rel: FloatArray) -> Nearest:
         key = rel.tobytes()
         memo = self._memo
         if memo is not None and memo[0] == key and memo[1] == rel.shape:
             return memo[2]
-        found = closest(rel, self._edges)
+        found = closest(rel, self.edges())
         self._memo = (key, rel.shape, found)
         return found
 
     def clearance(self, rel, inflate=0.0):  # type: ignore[no-untyped-def]
         found = self._nearest(rel)
-        ins = found.inside
-        rho = found.dist if ins is None else np.where(ins, -found.dist, found.dist)
-        return rho - _inflate(inflate), found
+        return found.signed() - _inflate(inflate), found
 
     def gradient(self, rel, partial):  # type: ignore[no-untyped-def]
         n_hat = partial.off / np.maximum(partial.dist, _TINY)[..., None]
@@ -494,11 +515,11 @@ class Polygon(Shape):
         """From the robot to the nearest boundary point (what θ is measured to)."""
         return self._nearest(rel).point() - rel
 
-    def swept_gap(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
-        return swept_gap(rel, disp, self.a, self.b, self.closed, _inflate(inflate))
+    def swept_gap(self, rel, disp, inflate=0.0, ends=None):  # type: ignore[no-untyped-def]
+        return swept_gap(rel, disp, self.edges(), _inflate(inflate), ends)
 
     def first_contact(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
-        return first_contact(rel, disp, self.a, self.b, self.closed, _inflate(inflate))
+        return first_contact(rel, disp, self.edges(), _inflate(inflate))
 
     def reach(self) -> FloatArray:
         ends = np.concatenate([self.a, self.b], axis=-2)
