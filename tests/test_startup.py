@@ -6,11 +6,28 @@ import json
 import subprocess
 import sys
 import textwrap
+from typing import Any
 
 HEAVY = ("numpy", "pydantic", "mcap", "matplotlib")
-SCREENS = ["--help", "--version", "run --help", "compare --help", "validate --help",
-           "schema --help", "scenarios --help", "inspect --help", "plot --help",
-           "fuzzy --help", "fuzzy show --help", "fuzzy eval --help", "fuzzy surface --help"]
+
+
+def _command_screens(cmd: Any, prefix: str = "") -> list[str]:
+    """`COMMAND --help` of every command and subcommand the app has, in help order."""
+    out: list[str] = []
+    for name in cmd.list_commands(None) if hasattr(cmd, "list_commands") else []:
+        out.append(f"{prefix}{name} --help")
+        out += _command_screens(cmd.get_command(None, name), f"{prefix}{name} ")
+    return out
+
+
+def _screens() -> list[str]:
+    import typer.main
+
+    from fuzzapf_cli.cli import app
+
+    return ["--help", "--version", *_command_screens(typer.main.get_command(app))]
+
+
 # The CLI modules themselves, the error base and io_safety (stdlib only: interrupts and
 # atomic writes) are all a help screen may load of ours.
 LIGHT_OURS = ("fuzzapf_cli", "fuzzapf_cli.cli", "fuzzapf_cli.errors", "fuzzapf_cli.io_safety",
@@ -36,28 +53,6 @@ PROBE = textwrap.dedent("""
     print(json.dumps(first), file=sys.stderr)
 """)
 
-# A bare typer app's command --help: does typer itself import pydantic?
-MINIMAL_APP = textwrap.dedent("""
-    import json, sys
-    import typer
-    app = typer.Typer(add_completion=False)
-
-    @app.command()
-    def hello(name: str = "x") -> None:
-        pass
-
-    @app.command()
-    def bye() -> None:
-        pass
-
-    try:
-        app(["hello", "--help"])
-    except SystemExit:
-        pass
-    print(json.dumps("pydantic" in sys.modules), file=sys.stderr)
-""")
-
-
 def _last_json(code: str, *args: str) -> object:
     proc = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
                           timeout=120, check=False)
@@ -66,13 +61,12 @@ def _last_json(code: str, *args: str) -> object:
 
 def test_help_screens_import_no_heavy_library() -> None:
     code = f"HEAVY = {HEAVY!r}\nLIGHT_OURS = {LIGHT_OURS!r}\n" + PROBE
-    first = _last_json(code, json.dumps(SCREENS))
+    screens = _screens()
+    assert {"run --help", "sweep run --help", "fuzzy convert --help"} <= set(screens)
+    first = _last_json(code, json.dumps(screens))
     assert isinstance(first, dict)
-    # typer >= 0.2x coerces every parameter with a pydantic TypeAdapter, so any command's
-    # --help (which parses the root options first) imports pydantic even in a bare typer
-    # app; fuzzapf can only be held to the rule for the root screens then.
-    if first.get("pydantic") not in (None, "--help", "--version") and _last_json(MINIMAL_APP):
-        del first["pydantic"]
+    # pydantic too: typer >= 0.2x would import it for the unset help flag of the group
+    # above every `COMMAND --help` (cli.common._help_option keeps it a bool)
     assert not first, "imported by a help screen (module: first screen): " + json.dumps(first)
 
 

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import click
 import typer
 from rich.console import Console
-from typer.core import TyperOption
+from typer.core import TyperGroup, TyperOption
 
 from .. import __version__
 from ..errors import FuzzapfError, exit_code
@@ -39,6 +39,20 @@ def _no_flag_type(self: TyperOption, ctx: click.Context) -> str | None:
 
 _option_type = TyperOption.display_type_rich
 TyperOption.display_type_rich = _no_flag_type  # type: ignore[method-assign]
+
+
+def _help_option(self: TyperGroup, ctx: Any) -> Any:
+    """The help option, unset meaning False: typer coerces every option value that is not
+    already a bool through a pydantic TypeAdapter, and an unset help flag is None, so the
+    group's help option of `fuzzapf COMMAND --help` imported pydantic (90 ms) for nothing."""
+    opt = _get_help_option(self, ctx)
+    if opt is not None and opt.default is None:
+        opt.default = False
+    return opt
+
+
+_get_help_option = TyperGroup.get_help_option
+TyperGroup.get_help_option = _help_option  # type: ignore[method-assign]
 
 app = typer.Typer(
     name="fuzzapf",
