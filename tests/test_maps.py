@@ -116,3 +116,29 @@ def test_large_map_loads_and_transforms_quickly(tmp_path: Path) -> None:
     m = load_map(y)
     signed_distance(m.cells == 100, m.resolution)
     assert time.perf_counter() - t0 < 5.0
+
+
+def _map_scenario(map_yaml: Path) -> str:
+    return (f"robot: {{start: [1, 1]}}\ngoal: {{position: [2, 1]}}\n"
+            f"map: {{yaml: {map_yaml.name}, unknown: free}}\n")
+
+
+def test_log_carries_the_map_bytes_the_loader_read(tmp_path: Path) -> None:
+    """The log's copy of a map is what the run's map was built from: the bytes the loader
+    read, found by its path rule (an image `~/m.pgm` is relative to the map.yaml, as
+    map_server reads it, not the home folder), even when the files change after loading."""
+    from fuzzapf_cli.log.maps import map_attachments
+    from fuzzapf_cli.scenario import parse_scenario
+
+    (tmp_path / "~").mkdir()
+    y = _write_map(tmp_path, np.full((4, 6), 255), name="~/m.pgm")
+    scn_file = tmp_path / "s.yaml"
+    scn_file.write_text(_map_scenario(y))
+    scn = parse_scenario(scn_file.read_text(), str(scn_file))
+    image = (tmp_path / "~" / "m.pgm").read_bytes()
+    (tmp_path / "~" / "m.pgm").write_bytes(b"P5\n1 1\n255\n\x00")  # edited after the run
+    y.write_text(y.read_text().replace("resolution: 0.5", "resolution: 0.25"))
+    att = dict(map_attachments(scn))
+    assert att["maps/0/m.pgm"] == image
+    assert b"resolution: 0.5" in att["maps/0/map.yaml"]
+    assert b"image: m.pgm" in att["maps/0/map.yaml"]

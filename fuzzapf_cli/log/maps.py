@@ -25,19 +25,21 @@ PREFIX = "maps/"
 
 
 def map_attachments(scn: Scenario) -> list[tuple[str, bytes]]:
-    """(attachment name, bytes) of every map file `scn` reads, in obstacle order."""
+    """(attachment name, bytes) of every map file `scn` reads, in obstacle order: the bytes
+    the scenario loader read (`rosmap.MapFiles`), found by its path rule; read again through
+    `rosmap.load_map` only for a map obstacle the loader did not attach them to."""
+    from ..scenario.rosmap import MapFiles, load_map
+
     out = []
     for j, ob in enumerate(scn.obstacles):
         if ob.map is None:
             continue
-        path = Path(ob.map.yaml)
-        meta = yaml.safe_load(path.read_text(encoding="utf-8"))
-        image = Path(str(meta["image"])).expanduser()
-        image = image if image.is_absolute() else path.parent / image
-        meta["image"] = image.name
+        files: MapFiles = ob._map_files or load_map(ob.map.yaml).files
+        meta = yaml.safe_load(files.yaml_text)
+        meta["image"] = files.image_path.name
         text = yaml.safe_dump(meta, sort_keys=False, default_flow_style=None)
         out.append((f"{PREFIX}{j}/map.yaml", text.encode()))
-        out.append((f"{PREFIX}{j}/{image.name}", image.read_bytes()))
+        out.append((f"{PREFIX}{j}/{files.image_path.name}", files.image_data))
     return out
 
 

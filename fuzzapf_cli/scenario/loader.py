@@ -14,7 +14,7 @@ from ..geometry import Grid
 from .bundled import bundled_scenarios
 from .limits import ENV, Limits, fmt_bytes
 from .problems import Loc, Problem, ScenarioError, fmt_loc
-from .rosmap import load_map
+from .rosmap import MapFiles, load_map
 from .schema import (
     Obstacle,
     Scenario,
@@ -85,7 +85,7 @@ def _with_maps(scn: Scenario, marked: Marked, path: str, base: Path) -> Scenario
             raise ScenarioError([_at(marked, path, sources[i],
                                      f"no such map file {str(where)!r}")])
         new = ob.model_copy(update={"map": ob.map.model_copy(update={"yaml": str(where)})})
-        new._body = _grid(where, ob.map.unknown, scn.units.meters_per_unit)
+        new._body, new._map_files = _grid(where, ob.map.unknown, scn.units.meters_per_unit)
         obstacles[i] = new
     out = scn.model_copy(update={"obstacles": obstacles, "map": None})
     problems = body_problems(out, [i for i, ob in enumerate(obstacles) if ob.map is not None])
@@ -95,16 +95,17 @@ def _with_maps(scn: Scenario, marked: Marked, path: str, base: Path) -> Scenario
 
 
 @functools.lru_cache(maxsize=8)
-def _grid_cached(path: Path, mtime: int, size: int, unknown: str, mpu: float) -> Grid:
+def _grid_cached(path: Path, mtime: int, size: int, unknown: str, mpu: float
+                 ) -> tuple[Grid, MapFiles]:
     m = load_map(path)
     x, y, yaw = m.origin
     return Grid.from_cells(m.cells, m.resolution / mpu, (x / mpu, y / mpu), yaw,
-                           unknown_occupied=unknown == "occupied")
+                           unknown_occupied=unknown == "occupied"), m.files
 
 
-def _grid(path: Path, unknown: str, mpu: float) -> Grid:
-    """A map's body in scenario units, read once per file version (a compare or a sweep
-    loads the same map for every run)."""
+def _grid(path: Path, unknown: str, mpu: float) -> tuple[Grid, MapFiles]:
+    """A map's body in scenario units and the files it was read from, read once per file
+    version (a compare or a sweep loads the same map for every run)."""
     st = path.stat()
     return _grid_cached(path, st.st_mtime_ns, st.st_size, unknown, mpu)
 

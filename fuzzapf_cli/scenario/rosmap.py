@@ -19,7 +19,7 @@ Rows are stored bottom-up (row 0 is the image's last line), so cell (i, j) cover
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -65,6 +65,17 @@ class MapYaml(Model):
 
 
 @dataclass(frozen=True)
+class MapFiles:
+    """A map's files as `load_map` found and read them: the log copies these bytes
+    (`log.maps`), so it carries exactly what the run's map was built from."""
+
+    yaml_path: Path
+    yaml_text: str
+    image_path: Path
+    image_data: bytes = field(repr=False)
+
+
+@dataclass(frozen=True)
 class OccupancyMap:
     """A loaded map: `cells` (H, W) int8 in ROS OccupancyGrid values (100 occupied, 0 free,
     −1 unknown, 1–99 graded in `scale` mode), row 0 at the bottom; lengths in metres."""
@@ -72,9 +83,16 @@ class OccupancyMap:
     cells: NDArray[np.int8]
     resolution: float
     origin: tuple[float, float, float]
-    yaml_path: Path
-    image_path: Path
+    files: MapFiles
     mode: str
+
+    @property
+    def yaml_path(self) -> Path:
+        return self.files.yaml_path
+
+    @property
+    def image_path(self) -> Path:
+        return self.files.image_path
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -127,9 +145,8 @@ def read_pgm(data: bytes) -> NDArray[np.float64]:
     return px if maxval == 255 else px * (255.0 / maxval)
 
 
-def _read_image(path: Path) -> tuple[NDArray[np.float64], bool]:
-    """(pixels (H, W, C) on 0–255 top-down, has_alpha)."""
-    data = path.read_bytes()
+def _decode_image(data: bytes) -> tuple[NDArray[np.float64], bool]:
+    """(pixels (H, W, C) on 0–255 top-down, has_alpha) of an image file's bytes."""
     if data[:2] in (b"P5", b"P2"):
         return read_pgm(data)[..., None], False
     try:
@@ -202,15 +219,19 @@ def load_map(path: str | Path) -> OccupancyMap:
         from .translate import problems_from
 
         raise ScenarioError(problems_from(exc, marked, str(p))) from None
+    # the one rule for the image's path (no `~` expansion, as map_server): the log's copy
+    # of the map comes from these bytes, not from reading the files again
     image = Path(spec.image)
     if not image.is_absolute():
         image = p.parent / image
     try:
-        pixels, alpha = _read_image(image)
+        data = image.read_bytes()
+        pixels, alpha = _decode_image(data)
     except FileNotFoundError:
         raise ScenarioError([_problem(p, marked, "image", f"no such image file {str(image)!r}")]
                             ) from None
     except (OSError, ValueError) as exc:
         raise ScenarioError([_problem(p, marked, "image", f"{image.name}: {exc}")]) from None
     cells = classify(pixels, alpha, spec)
-    return OccupancyMap(cells, spec.resolution, spec.origin, p, image, spec.mode)
+    return OccupancyMap(cells, spec.resolution, spec.origin, MapFiles(p, text, image, data),
+                        spec.mode)

@@ -160,6 +160,7 @@ class Obstacle(Model):
     map: MapRef | None = Field(
         None, description="An occupancy-grid map (the scenario's top-level `map` is this).")
     _body: Any = PrivateAttr(None)  # a map's geometry.Grid, attached by the loader
+    _map_files: Any = PrivateAttr(None)  # and the rosmap.MapFiles it was read from
 
     @property
     def kind(self) -> str:
