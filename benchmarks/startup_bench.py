@@ -4,6 +4,8 @@
 
 * `fuzzapf --help` against the `--help` of a minimal typer app with two trivial commands
   (written to a temporary folder by this script). Goal: <= 1.3x.
+* `fuzzapf run --help` against that app's `hello --help` (a command's help screen; not a
+  goal, shown: both parse their root options first).
 * `fuzzapf run fig6_moving` with and without its MCAP log against
   `python -c "import numpy, pydantic"` (the floor of any run: the libraries it needs).
 
@@ -85,6 +87,9 @@ def main(argv: list[str] | None = None) -> int:
         cases = {
             "fuzzapf --help": [*fz, "--help"],
             "minimal typer --help": [sys.executable, str(work / "mini.py"), "--help"],
+            "fuzzapf run --help": [*fz, "run", "--help"],
+            "minimal typer hello --help": [sys.executable, str(work / "mini.py"), "hello",
+                                           "--help"],
             "fuzzapf run fig6_moving --no-log": [*fz, "run", "fig6_moving", "--no-log"],
             "fuzzapf run fig6_moving (log)": [*fz, "run", "fig6_moving", "-o",
                                               str(work / "fig6.mcap")],
@@ -103,6 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     ratio = med["fuzzapf --help"] / med["minimal typer --help"]
     floor = med["import numpy, pydantic"]
     print(f"\nfuzzapf --help / minimal typer --help: {ratio:.2f}x (goal <= {GOAL}x)")
+    print(f"fuzzapf run --help / minimal typer hello --help: "
+          f"{med['fuzzapf run --help'] / med['minimal typer hello --help']:.2f}x")
     print(f"run fig6_moving --no-log / import numpy, pydantic: "
           f"{med['fuzzapf run fig6_moving --no-log'] / floor:.2f}x")
     print(f"run fig6_moving with log / import numpy, pydantic: "

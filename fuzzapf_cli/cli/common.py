@@ -14,7 +14,6 @@ from inspect import cleandoc
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
-import click
 import typer
 from rich.console import Console
 from typer.core import TyperGroup, TyperOption
@@ -32,7 +31,7 @@ out = Console(highlight=False, soft_wrap=not sys.stdout.isatty())
 err = Console(stderr=True, highlight=False, soft_wrap=not sys.stderr.isatty())
 
 
-def _no_flag_type(self: TyperOption, ctx: click.Context) -> str | None:
+def _no_flag_type(self: TyperOption, ctx: typer.Context) -> str | None:
     """Boolean flags take no value, so the help shows no `<bool>` type for them."""
     return None if self.is_flag else _option_type(self, ctx)
 
