@@ -8,13 +8,14 @@ episode-steps/s in lockstep, ORCA >= 0.5x per step. Walls, polygons and maps
 beside discs: a polygon of 8 vertices costs no more than 2 discs, a 384 × 384 map no more
 than 10 discs, and loading (distance field of) a 2000 × 2000 map takes at most 1 s.
 
-    python benchmarks/engine_bench.py [--steps 2000] [--base REF] [--shapes-only]
+    python benchmarks/engine_bench.py [--steps 2000] [--base REF [--rounds 3]] [--shapes-only]
     python benchmarks/engine_bench.py --only baselines
 
 `--base REF` also measures the package as it is at git revision REF (extracted with
 `git archive` into a temporary directory and imported beside this one as `fuzzapf_cli_base`)
-and prints every figure as `base -> now (now/base)`, each pair measured back to back so a
-busy machine slows both alike. Use it to show a change made nothing slower.
+and prints every figure as `base -> now (now/base)`, each pair measured alternately
+`--rounds` times and the best of each kept, so a busy machine slows both alike. Use it to
+show a change made nothing slower.
 """
 
 from __future__ import annotations
@@ -203,15 +204,24 @@ def parts(pkg: SimpleNamespace, k: int = 10) -> list[tuple[str, float]]:
 class Table:
     """Prints each figure, or `base -> now (ratio)` when a base package is measured."""
 
-    def __init__(self, now: SimpleNamespace, base: SimpleNamespace | None) -> None:
-        self.now, self.base = now, base
+    def __init__(self, now: SimpleNamespace, base: SimpleNamespace | None,
+                 rounds: int = 3) -> None:
+        self.now, self.base, self.rounds = now, base, rounds
         self.worst: tuple[float, str] = (float("inf"), "")
 
     def pair(self, label: str, f: Callable[[SimpleNamespace], float], higher_is_better: bool
              ) -> tuple[float, float | None]:
-        """Measure `f` on both packages back to back (base first)."""
-        old = f(self.base) if self.base is not None else None
-        new = f(self.now)
+        """Measure `f` on both packages alternately (base first), `rounds` times each, and
+        keep each one's best: a busy spell on the shared machine then slows one round of
+        both, not one package's only measurement."""
+        if self.base is None:
+            return f(self.now), None
+        pick = max if higher_is_better else min
+        old = new = None
+        for _ in range(self.rounds):
+            o, n = f(self.base), f(self.now)
+            old, new = (o, n) if old is None else (pick(old, o), pick(new, n))
+        assert old is not None and new is not None
         if old is not None:
             ratio = new / old if higher_is_better else old / new
             self.worst = min(self.worst, (ratio, label))
@@ -229,6 +239,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--base", metavar="REF", help="also measure the package at git REF")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="with --base: alternations of base and now per figure (best of each)")
     ap.add_argument("--shapes-only", action="store_true",
                     help="only the walls/polygons/maps section")
     ap.add_argument("--only", choices=["baselines"],
@@ -241,7 +253,7 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as tmp:
         base = base_package(args.base, tmp) if args.base else None
-        table = Table(now, base)
+        table = Table(now, base, args.rounds)
         if not args.shapes_only:
             report(table, steps)
         shapes_report(now, steps, base)
@@ -256,6 +268,7 @@ def main() -> None:
 def report(table: Table, steps: int) -> None:
     both = table.base is not None
     width = 44 if both else 28
+    reps = 1 if both else 3  # runs per measurement (alternated `rounds` times with a base)
     floor10 = max(floor(10, steps) for _ in range(3))
     print(f"floor (bare numpy traditional force sum), 10 obstacles: {floor10:,.0f} steps/s")
     print("steps/s" + (" (base -> now, now/base)" if both else " (x floor@10, us/step)")
@@ -269,7 +282,7 @@ def report(table: Table, steps: int) -> None:
             for near in (False, True):
                 label = f"{planner} k={k} {'near' if near else 'far'}"
                 new, old = table.pair(label, lambda p, pl=planner, kk=k, nn=n, ne=near:
-                                      engine(p, pl, kk, nn, near=ne), True)
+                                      engine(p, pl, kk, nn, reps, near=ne), True)
                 cells.append(table.cell(new, old, ",.0f") if both else
                              f"{new:>10,.0f} ({new / floor10:4.2f}x, {1e6 / new:6.1f})")
             print(f"{k:>9} {planner:>12} {cells[0]:>{width}} {cells[1]:>{width}}")
@@ -284,7 +297,8 @@ def report(table: Table, steps: int) -> None:
           "goal), steps/s:")
     rates = {}
     for planner in ("traditional", "improved", "fuzzy"):
-        new, old = table.pair(f"{planner} typical", lambda p, pl=planner: typical(p, pl), True)
+        new, old = table.pair(f"{planner} typical",
+                              lambda p, pl=planner: typical(p, pl, 2 if both else 5), True)
         rates[planner] = new
         print(f"{'':>9} {planner:>12} {table.cell(new, old, ',.0f')} "
               f"({new / floor10:.2f}x floor@10)")
@@ -295,6 +309,11 @@ def report(table: Table, steps: int) -> None:
           f"(us, and in floor steps of {floor_us:.1f} us):")
     new_parts = parts(table.now)
     old_parts = parts(table.base) if table.base is not None else [(n, None) for n, _ in new_parts]
+    for _ in range(table.rounds - 1 if table.base is not None else 0):  # alternately, best
+        new_parts = [(n, min(a, b)) for (n, a), (_, b) in zip(new_parts, parts(table.now),
+                                                               strict=True)]
+        old_parts = [(n, min(a, b)) for (n, a), (_, b) in zip(old_parts, parts(table.base),
+                                                               strict=True)]
     for (name, us), (_, old_us) in zip(new_parts, old_parts, strict=True):
         if old_us is not None:
             table.worst = min(table.worst, (old_us / us, name))

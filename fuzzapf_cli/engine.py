@@ -234,6 +234,10 @@ class _Schedule:
         self.vel = [e[3] for e in events]
         self.next = 0
 
+    def pending(self, t: float) -> bool:
+        """Whether a change applies from time t on and is not applied yet (`due`)."""
+        return self.next < len(self.times) and self.times[self.next] <= t + 1e-9
+
     def due(self, t: float) -> list[tuple[int, int, tuple[float, float]]]:
         """The changes that apply from time t on and are not applied yet."""
         out = []
@@ -352,6 +356,8 @@ class State:
     obs_step: FloatArray  # (E, k, 2) how far the obstacles move in the coming step
     vel_version: int = 0  # counts changes of obs_vel (the record keeps each version)
     world: World | None = None
+    # no obstacle has moved yet nor can before a schedule change: phase 3 leaves them
+    still: bool = False
     # the obstacle velocities the planner sees: obs_vel itself, or with a prediction
     # horizon obs_vel + a·H (updated before the forces)
     obs_vel_seen: FloatArray | None = None
@@ -470,9 +476,13 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
         v_goal_seen=None if accel_ is None or accel_[0].goal_h is None
         else _lanes(v_goal.copy()),
     )
+    # + 0.0: a position of -0.0 becomes 0.0, as the first step's p + 0·dt makes it, so
+    # phase 3 can leave obstacles that do not move where they are
     state = State(0, *map(_lanes, (
-        start * m[:, None], v, goal * m[:, None], per_obstacle("position") * m[:, None, None],
-        base_vel * m[:, None, None], base_vel * m[:, None, None] * dt)))
+        start * m[:, None], v, goal * m[:, None],
+        per_obstacle("position") * m[:, None, None] + 0.0, base_vel * m[:, None, None],
+        base_vel * m[:, None, None] * dt)))
+    state.still = accel_ is None and not base_vel.any()
     state.obs_vel_seen = (state.obs_vel.copy(order="K") if eps.accel is not None
                           and eps.accel.obs_h is not None else state.obs_vel)
     state.see(eps)
@@ -522,6 +532,7 @@ def _apply_schedule(eps: Episodes, s: State, live: IntArray) -> bool:
     changes = eps.schedule.due(s.step * eps.dt)
     if not changes:
         return False
+    s.still = False
     row = {int(e): j for j, e in enumerate(live)}
     for ep, i, value in changes:
         if ep in row:
@@ -572,7 +583,8 @@ def kinematics(eps: Episodes, s: State, v: FloatArray, goal_moves: bool) -> None
     np.add(s.x, v * dt, out=s.x)
     s.v[...] = v
     eps.drive.advance()
-    np.add(s.obs, s.obs_step, out=s.obs)
+    if not s.still:  # (obstacles at rest: p + 0 is p, bit for bit)
+        np.add(s.obs, s.obs_step, out=s.obs)
     if acc is not None:
         s.obs_vel += acc.obs * dt
         s.vel_version += 1
@@ -673,14 +685,15 @@ def _goal_horizon(eps: Episodes, step: int, dist: FloatArray) -> IntArray:
     fast the distance can shrink: a step from a distance above tol + closing cannot."""
     with np.errstate(invalid="ignore", divide="ignore"):
         q = np.floor((dist - eps.tol) / eps.closing_goal)
-    q = np.nan_to_num(q, nan=1.0, posinf=2.0**62, neginf=1.0)
+    q[np.isnan(q)] = 1.0  # (the clip takes ±inf to its bounds)
     return step + np.clip(q, 1, 2**62).astype(np.int64)
 
 
 def termination(eps: Episodes, s: State, det: _Detectors, rho: FloatArray, ref: FloatArray,
                 f_mag: FloatArray | float, swept: dict[int, tuple[int, float]],
                 crossed: dict[int, float], history: Callable[[int, int], FloatArray],
-                checks: tuple[bool, bool, bool, bool, bool]) -> dict[int, Ending]:
+                checks: tuple[bool, bool, bool, bool, bool], near: FloatArray | None = None
+                ) -> dict[int, Ending]:
     """Phase 5: which live episodes end at this step, and how.
 
     The detectors in order (docs/model.md, "Termination"): contact first — a step that ends
@@ -689,7 +702,8 @@ def termination(eps: Episodes, s: State, det: _Detectors, rho: FloatArray, ref: 
     no progress toward the goal for the window; a non-finite force; forces that cancel.
     `checks` says which detectors can fire at this step (contact, goal, time, progress,
     forces); the others cannot and are skipped. `history(first, last)` gives the recorded
-    goal distances of steps first..last (rows) for the progress detector to catch up on.
+    goal distances of steps first..last (rows) for the progress detector to catch up on;
+    `near`, if known, each episode's smallest ρ.
     """
     contact, goal, time, progress, stall = checks
     step, t, m = s.step, s.step * eps.dt, eps.m
@@ -705,7 +719,7 @@ def termination(eps: Episodes, s: State, det: _Detectors, rho: FloatArray, ref: 
             end(e, "collision", f"passed through obstacles[{i}] between steps "
                 f"(first contact at t = {when:.4g} s)")
         if rho.shape[-1]:
-            for e in np.flatnonzero(rho.min(axis=-1) <= 0.0):
+            for e in np.flatnonzero((rho.min(axis=-1) if near is None else near) <= 0.0):
                 end(int(e), "collision", f"touched obstacles[{int(rho[e].argmin())}] at "
                     f"t = {t:g} s")
     dist: FloatArray | None = None
@@ -731,7 +745,9 @@ def termination(eps: Episodes, s: State, det: _Detectors, rho: FloatArray, ref: 
             end(int(e), "stuck", f"no progress toward the goal for "
                 f"{int(eps.window[e]) * eps.dt:g} s (closest {det.best[e] / m[e]:.3g} "
                 f"units, at t = {int(det.best_step[e]) * eps.dt:g} s)")
-        live = np.array([e not in ended for e in range(len(dist))])
+        live = np.ones(len(dist), dtype=bool)
+        if ended:
+            live[np.fromiter(ended, dtype=np.int64, count=len(ended))] = False
         upd = better & live
         det.best, det.best_step = np.where(upd, dist, det.best), np.where(upd, step,
                                                                           det.best_step)
@@ -1175,14 +1191,15 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
         step = s.step
         # phase 5: only the detectors that can fire at this step; forces that do not act
         # leave F_total = F_ref, which cannot be below a fraction of itself (docs/model.md)
-        stall = acted and _any(f_mag <= STALL_FORCE * _norms(ref))
+        stall = acted and _stalls(f_mag, ref)
         ended = {}
         if (stall or swept or not rmin > 0.0 or step >= det.goal_next
                 or step >= eps.first_timeout or step >= det.stuck_due or escapes.active):
             checks = (bool(swept) or not rmin > 0.0, step >= det.goal_next,
                       step >= eps.first_timeout,
                       step >= det.stuck_due or bool(escapes.active), stall)
-            ended = termination(eps, s, det, rho, ref, f_mag, swept, crossed, history, checks)
+            ended = termination(eps, s, det, rho, ref, f_mag, swept, crossed, history, checks,
+                                near)
         if escapes.name is not None and (ended or escapes.active):
             escapes.hand_over(eps, s, det, live, ended, step)
         if buf is not None:
@@ -1199,7 +1216,8 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
                     _check_finite_forces(buf, e, step, eps.dt)
                 endings[e], steps_of[e] = ending, step
                 escapes.active.pop(e, None)  # an episode that ends mid-engagement
-            keep = np.array([row not in ended for row in range(len(live))])
+            keep = np.ones(len(live), dtype=bool)
+            keep[np.fromiter(ended, dtype=np.int64, count=len(ended))] = False
             if tally is not None:
                 tally.finish(eps, s, live, ended, step)
             if not keep.any():
@@ -1235,7 +1253,8 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
         swept = (swept_obstacles(eps, before, v, s.obs_step)  # type: ignore[arg-type]
                  if sweep_obs else {})
         crossed = swept_goal(eps, before, v) if sweep_goal else {}  # type: ignore[arg-type]
-        _apply_schedule(eps, s, live)
+        if eps.schedule.pending(s.step * eps.dt):
+            _apply_schedule(eps, s, live)
     return (buf if buf is not None else tally), steps_of, endings, goal_moves, motions  # type: ignore[return-value]
 
 
@@ -1381,15 +1400,18 @@ class _Tally:
                                   "scenario's gains or lengths overflow double precision); "
                                   "use smaller values")
         t = step * eps.dt
-        for row, (outcome, reason, reached_at) in ended.items():
-            self.out[int(live[row])] = Metrics(
-                outcome=outcome, steps=step, sim_time=t, path_length=float(self.path[row]),
-                min_clearance=float(self.clear[row]) if self.k else None,
-                collisions=int(outcome == "collision"), oscillations=int(self.osc[row]),
+        # each array's rows as Python numbers at once (the same values as float(a[row]))
+        path, force, turn = values[4].tolist(), values[3].tolist(), values[5].tolist()
+        clear = values[6].tolist() if self.k else None
+        osc, who = self.osc[rows].tolist(), live[rows].tolist()
+        for i, (outcome, reason, reached_at) in enumerate(ended.values()):
+            self.out[who[i]] = Metrics(
+                outcome=outcome, steps=step, sim_time=t, path_length=path[i],
+                min_clearance=None if clear is None else clear[i],
+                collisions=int(outcome == "collision"), oscillations=osc[i],
                 time_to_goal=(reached_at if reached_at is not None else t)
                 if outcome == "reached" else None,
-                mean_force=float(self.force[row]) / (step + 1),
-                heading_smoothness=float(self.turn[row]), reason=reason)
+                mean_force=force[i] / (step + 1), heading_smoothness=turn[i], reason=reason)
 
 
 def _norms(a: FloatArray) -> FloatArray | float:
@@ -1402,8 +1424,17 @@ def _norms(a: FloatArray) -> FloatArray | float:
     return np.hypot(a[:, 0], a[:, 1])
 
 
-def _any(flags: NDArray[np.bool_] | bool) -> bool:
-    return flags if isinstance(flags, bool) else bool(flags.any())
+def _stalls(f_mag: FloatArray | float, ref: FloatArray) -> bool:
+    """Whether the forces cancel in some episode: |F_total| ≤ STALL_FORCE·|F_ref|. One
+    episode's |F_ref| (numpy's hypot, which costs a microsecond on two numbers) only when
+    |F_ref| ≤ |x| + |y| does not already rule it out (with a margin far above the rounding
+    of either side), which it does unless the forces nearly cancel."""
+    if isinstance(f_mag, float):
+        rx, ry = ref.tolist()
+        if f_mag > STALL_FORCE * (abs(rx) + abs(ry)) * (1.0 + 1e-9):
+            return False
+        return bool(f_mag <= STALL_FORCE * _norms(ref))
+    return bool((f_mag <= STALL_FORCE * _norms(ref)).any())
 
 
 def _check_finite_forces(buf: _Buffers, e: int, step: int, dt: float) -> None:
