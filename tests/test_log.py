@@ -125,6 +125,43 @@ def test_round_trip_gives_the_engines_arrays(key: str, runs: dict[str, Run],
     assert logged.scenario == run.scenario  # the logged YAML reproduces the run
 
 
+@pytest.mark.parametrize("planner", ["traditional", "improved", "fuzzy", "orca", "dwa"])
+@pytest.mark.parametrize("scenario", [NO_OBSTACLES, NO_OBSTACLES + """
+obstacles:
+  - {position: [4, 1], velocity: [0, 0.2]}
+  - {position: [7, 4], radius: 0.8}
+"""], ids=["0", "2"])
+def test_read_log_gives_every_array_in_the_engines_shape(planner: str, scenario: str,
+                                                         tmp_path: Path) -> None:
+    """Every planner's record, Record fields and its own channels, with 0 obstacles too:
+    read back with the engine's shapes and dtypes and values, the log as its source."""
+    if planner == "orca":
+        pytest.importorskip("pyrvo")
+    run = simulate(parse_scenario(scenario), planner)
+    back = read_log(write_run(run, tmp_path / "run.mcap"))
+    want = {**run.record.arrays(), **run.record.channels}
+    got = {**back.record.arrays(), **back.record.channels}
+    assert list(got) == list(want)
+    for name, a in want.items():
+        assert got[name].shape == a.shape and got[name].dtype == a.dtype, name
+        np.testing.assert_array_equal(got[name], a, err_msg=name)
+    assert back.source is not None and back.source.path == tmp_path / "run.mcap"
+    assert run.source is None and back.metrics == run.metrics
+
+
+def test_planner_channels_declare_the_log_layout() -> None:
+    """A channel a planner declares names where the log puts it: a Record field's topic and
+    key are the log layout's (FIELD_TOPICS), a planner's own channels go on /planner."""
+    from fuzzapf_cli.planners import planner_class, planner_names
+
+    for name in planner_names():
+        for c in planner_class(name).channels:
+            if c.name in Record.FIELDS:
+                assert FIELD_TOPICS[c.name][:2] == (c.topic, c.json_key), (name, c.name)
+            else:
+                assert c.topic == PLANNER_TOPIC, (name, c.name)
+
+
 def test_moving_scenario_really_moves(runs: dict[str, Run]) -> None:
     obs = runs["moving"].record.obstacles
     assert not np.array_equal(obs[0], obs[-1])

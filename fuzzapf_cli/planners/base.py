@@ -93,8 +93,11 @@ class World:
 @dataclass(frozen=True, slots=True)
 class Channel:
     """A named quantity a planner records per step: one value (or 2-vector) per step, or
-    one per obstacle. The log writes it to `topic` under `key`; the plot and the report show
-    the channels whose `panel` / `trace` is set, labelled `label`."""
+    one per obstacle. The log writes it to `topic` under `key`: a Record field's are the log
+    layout's (`log.FIELD_TOPICS`: the APF forces on /forces, gains and fuzzy inputs on
+    /fuzzy), a planner's own channels go on /planner and come back in `Record.channels`
+    (tests/test_log.py holds both). The plot and the report show the channels whose
+    `panel` / `trace` is set, labelled `label`."""
 
     name: str
     per: Literal["step", "obstacle"]
