@@ -248,6 +248,24 @@ def test_plot_from_a_log_file(tmp_path: Path) -> None:
     _image(plot.plot_runs([loaded], tmp_path / "from_log.png"))
 
 
+def test_a_log_of_a_planner_not_registered_here_plots_without_its_channels(
+        tmp_path: Path) -> None:
+    """A plugin planner's log read where the plugin is not installed: the planner declares
+    nothing here (planners.declared), so the figure has the path and clearance, and the
+    forces panel says why it is empty instead of drawing an empty axes."""
+    import dataclasses
+
+    from fuzzapf_cli.log import write_run
+
+    run = simulate(load_scenario(resolve_scenario("fig4_goal_near_obstacle")), "fuzzy")
+    write_run(dataclasses.replace(run, planner="ghost"), tmp_path / "ghost.mcap")
+    fig = plot.path_figure([plot.load_for_plot(tmp_path / "ghost.mcap")])
+    texts = [t.get_text() for a in fig.axes for t in a.texts]
+    why = "\n(ghost is not a planner registered here)"
+    assert f"no forces or commanded speed recorded{why}" in texts
+    assert f"no planner channels to show{why}" in texts
+
+
 # --------------------------------------------------------------------------- errors
 
 

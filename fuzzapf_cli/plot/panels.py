@@ -13,7 +13,7 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
 
 
 from ..engine import Run
-from ..planners import Channel, declared
+from ..planners import Channel, Planner, declared
 from .declutter import REFERENCE, planned_legend
 from .layout import (
     log_if_wide,
@@ -116,13 +116,18 @@ def _per_obstacle(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
 
 def panel_commanded_speed(ax: Axes, runs: Sequence[Run], colours: Sequence[str]
                           ) -> None:
-    """|v| the planner commanded per step (its `velocity` channel, m/s)."""
-    for run, c in zip(runs, colours, strict=True):
-        v = run.record.channel("velocity")
-        if v is not None:
-            ax.plot(run.record.t, np.hypot(v[:, 0], v[:, 1]), color=c, lw=1.1)
+    """|v| the planner commanded per step (its `velocity` channel, m/s); a note instead when
+    no run has one (a planner not registered here declares neither forces nor velocity)."""
+    title = "speed the planner commands"
+    shown = [(run, c, v) for run, c in zip(runs, colours, strict=True)
+             if (v := run.record.channel("velocity")) is not None]
+    if not shown:
+        nothing(ax, title, undeclared(runs, "no forces or commanded speed recorded"))
+        return
+    for run, c, v in shown:
+        ax.plot(run.record.t, np.hypot(v[:, 0], v[:, 1]), color=c, lw=1.1)
     ax.set_ylabel("|v| [m/s]", fontsize=8)
-    ax.set_title("speed the planner commands", fontsize=8, loc="left")
+    ax.set_title(title, fontsize=8, loc="left")
 
 
 def panel_channel(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
@@ -187,10 +192,22 @@ def panel_clearance(ax: Axes, runs: Sequence[Run], colours: Sequence[str],
                  fontsize=8, loc="left")
 
 
-def no_obstacles(ax: Axes, title: str) -> None:
-    ax.text(0.5, 0.5, "no obstacles", ha="center", va="center", transform=ax.transAxes,
-            fontsize=8, color="#777777")
+def undeclared(runs: Sequence[Run], what: str) -> str:
+    """`what`, and why when a run's planner is not registered here (it declares nothing)."""
+    unknown = sorted({r.planner for r in runs if declared(r.planner) is Planner})
+    return what + (f"\n({', '.join(unknown)} is not a planner registered here)" if unknown
+                   else "")
+
+
+def nothing(ax: Axes, title: str, text: str) -> None:
+    """A panel with nothing to draw: `text` in its middle saying why."""
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=8,
+            color="#777777")
     ax.set_title(title, fontsize=8, loc="left")
+
+
+def no_obstacles(ax: Axes, title: str) -> None:
+    nothing(ax, title, "no obstacles")
 
 
 def panel_channels(runs: Sequence[Run]) -> list[Any]:

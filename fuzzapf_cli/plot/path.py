@@ -35,10 +35,12 @@ from .layout import (
 )
 from .panels import (
     no_obstacles,
+    nothing,
     panel_channel,
     panel_channels,
     panel_clearance,
     panel_forces,
+    undeclared,
 )
 from .runs import end_time, run_name
 from .scene import draw_scene, legend, metre_axes
@@ -128,6 +130,8 @@ def path_figure(runs: Sequence[Run], *, panels: Sequence[str] = PANELS,
                     no_obstacles(a, ch.label or ch.name)
                 else:
                     panel_channel(a, runs, colours, obstacle_colours, ch)
+            if not shown:
+                nothing(a1, "gains", undeclared(runs, "no planner channels to show"))
             if len(shown) < 2:
                 a2.set_visible(False)
             axes = [a1, a2]
