@@ -371,3 +371,18 @@ def test_sigint_during_a_gif_keeps_the_previous_gif(tmp_path: Path) -> None:
     assert "internal error" not in text
     assert out.read_bytes() == PREVIOUS
     assert _leftovers(tmp_path) == []
+
+
+def test_the_interrupt_message_names_the_partial_runs_last_step() -> None:
+    """A signal between a step's record and its progress call leaves the run one step past
+    the last step reported: `at_step` restates the message for the steps actually kept."""
+    from fuzzapf_cli.cli.common import Where
+
+    where = Where()
+    where.at_step(3)
+    assert where.at is None  # nothing reported yet: nothing to restate
+    track = where.steps(0.1, label="fuzzy")
+    track(16136, 10_000_000)
+    assert where.at == "t = 1613.6 s (step 16136 of 10000000, fuzzy)"
+    where.at_step(16137)
+    assert where.at == "t = 1613.7 s (step 16137 of 10000000, fuzzy)"

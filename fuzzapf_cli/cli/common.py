@@ -150,18 +150,30 @@ class Where:
 
     def __init__(self) -> None:
         self.at: str | None = None
+        self._step_text: Callable[[int], str] | None = None
+        self._max_steps = 0
 
     def steps(self, dt: float, inner: Callable[[int, int], None] | None = None,
               label: str | None = None) -> Callable[[int, int], None]:
         """A simulation `progress=` callback that remembers the step (and calls `inner`)."""
         tail = f", {label}" if label else ""
 
+        def text(step: int) -> str:
+            return f"t = {step * dt:g} s (step {step} of {self._max_steps}{tail})"
+
         def track(step: int, max_steps: int) -> None:
             checkpoint()  # an interrupt a library swallowed
-            self.at = f"t = {step * dt:g} s (step {step} of {max_steps}{tail})"
+            self._step_text, self._max_steps = text, max_steps
+            self.at = text(step)
             if inner is not None:
                 inner(step, max_steps)
         return track
+
+    def at_step(self, step: int) -> None:
+        """Say the command stopped at `step`: a signal can land between a step's record and
+        its progress call, so the run so far may be one step past the last one reported."""
+        if self._step_text is not None:
+            self.at = self._step_text(step)
 
 
 @contextmanager

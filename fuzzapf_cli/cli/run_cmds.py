@@ -141,10 +141,9 @@ def _keep_partial(exc: KeyboardInterrupt, sink: LogSink | None, path: Path | Non
     run = getattr(exc, "partial_run", None)
     if path is None or sink is None or run is None:
         return
-    at = where.at
     where.at = f"writing the partial run {path}"
     sink.write(run, path)
-    where.at = at
+    where.at_step(run.metrics.steps)
     with loud():
         err.print(f"partial run ({run.metrics.steps} steps, outcome interrupted): {path}",
                   markup=False, soft_wrap=True)
