@@ -339,6 +339,9 @@ class OrcaPlanner(Planner):
         self._episodes: dict[int, _Episode] = {}
         # the run's decisions by (episode, state bytes): velocity, half-planes, neighbours
         self._memo: dict[tuple[int, bytes], tuple[float, float, int, tuple[int, ...]]] = {}
+        # `_step`'s last obstacle velocities: (rows, obstacles, bytes) and their lists
+        self._vel_bytes: tuple[int, int, bytes] | None = None
+        self._vel_lists: list[list[list[float]]] = []
 
     @property
     def batch_invariant(self) -> bool:
@@ -393,6 +396,7 @@ class OrcaPlanner(Planner):
         self._run = run
         self._episodes.clear()
         self._memo.clear()
+        self._vel_bytes = None
         if len(self._solvers) > KEEP_SOLVERS:
             self._solvers.clear()
         for solver in self._solvers.values():
@@ -416,6 +420,11 @@ class OrcaPlanner(Planner):
         obs_vel = (w.obs_vel.reshape(n, k, 2) if w.obs_vel.size == 2 * n * k else
                    np.broadcast_to(w.obs_vel, (n, k, 2)))
         pos_all = vel_all = None
+        # the obstacles' velocities change seldom: their lists are kept while the bytes
+        # stay the same, so each simulator sees the very list it holds (a cheap compare)
+        vel_bytes = (n, k, obs_vel.tobytes())
+        if vel_bytes == self._vel_bytes:
+            vel_all = self._vel_lists
         keys = w.state_keys()
         episodes, memo = self._episodes, self._memo
         out = []
@@ -428,8 +437,11 @@ class OrcaPlanner(Planner):
                 _still(obs_vel[r], ep.straight)
             if ep.every:
                 if pos_all is None:
-                    pos_all, vel_all = obs_pos.tolist(), obs_vel.tolist()
-                pos, vel = pos_all[r], vel_all[r]  # type: ignore[index]
+                    pos_all = obs_pos.tolist()
+                if vel_all is None:
+                    vel_all = obs_vel.tolist()
+                    self._vel_bytes, self._vel_lists = vel_bytes, vel_all
+                pos, vel = pos_all[r], vel_all[r]
             else:
                 pos, vel = obs_pos[r, ep.discs].tolist(), obs_vel[r, ep.discs].tolist()
             x, goal = xs[r], goals[r]
