@@ -4,7 +4,8 @@ The floor is a loop doing only the traditional force sum and a position update w
 numpy (no records, no detectors). Goals at 10 obstacles: traditional >= 0.5x the floor, fuzzy
 >= 0.25x; cost growing linearly with the number of obstacles. The baseline planners beside
 the traditional one, same run: DWA >= 0.25x its single-episode steps/s and >= 0.5x its
-episode-steps/s in lockstep, ORCA >= 0.5x per step. Walls, polygons and maps
+episode-steps/s in lockstep, ORCA >= 0.5x per step (its lockstep episode-steps/s, as
+sweeps run it, are printed beside DWA's). Walls, polygons and maps
 beside discs: a polygon of 8 vertices costs no more than 2 discs, a 384 × 384 map no more
 than 10 discs, and loading (distance field of) a 2000 × 2000 map takes at most 1 s.
 
@@ -480,13 +481,16 @@ def baselines_report(pkg: SimpleNamespace, steps: int) -> None:
     n = 200
     scns = lockstep_scenes(pkg, n)
     lock = {"traditional": 0.0, "dwa": 0.0}
+    if "orca" in planners:
+        lock["orca"] = 0.0
     for _ in range(2):
         for p in lock:
             lock[p] = max(lock[p], lockstep_rate(pkg, scns, p))
     ratio = lock["dwa"] / lock["traditional"]
+    others = ", ".join(f"{p} {lock[p]:,.0f} ({lock[p] / lock['traditional']:.2f}x)"
+                       for p in lock if p != "traditional")
     print(f"lockstep, {n} drifting corridors of 10 obstacles (whole engine, metrics only), "
-          f"episode-steps/s: traditional {lock['traditional']:,.0f}, dwa {lock['dwa']:,.0f} "
-          f"({ratio:.2f}x)")
+          f"episode-steps/s: traditional {lock['traditional']:,.0f}, {others}")
     goals = [f"dwa single episode worst {worst['dwa']:.2f}x (>= 0.25)",
              f"dwa lockstep {ratio:.2f}x (>= 0.5)"]
     if "orca" in worst:
