@@ -439,7 +439,7 @@ class Controller:
             if factored is not None and flat[0].shape[0] >= _ROWS_MIN:
                 s = factored(_rows(mfs[0](flat[0])), _rows(mfs[1](flat[1])))
             else:
-                s = list(strengths(flat))
+                s = strengths(flat)
             if cake is not None:
                 area, moment = cake.area_moment_rows(s)
             else:

@@ -39,6 +39,19 @@ def min_max_centroid(a: FloatArray, b: FloatArray, col_a: IntArray, col_b: IntAr
     its (Q_area, Q_moment, R_area, R_moment) in row e(n + 1) + r of `tab`."""
     k = a.shape[0]
     u = seg.shape[0] - 1
+    # set strengths for all points first, set by set over contiguous rows (SIMD)
+    a_rows, b_rows = a.T.copy(), b.T.copy()
+    strength = np.empty((u, k))
+    for s in range(u):
+        r0 = seg[s]
+        x, y = a_rows[col_a[r0]], b_rows[col_b[r0]]
+        ws = strength[s]
+        for p in range(k):
+            ws[p] = min(x[p], y[p])
+        for r in range(r0 + 1, seg[s + 1]):
+            x, y = a_rows[col_a[r]], b_rows[col_b[r]]
+            for p in range(k):
+                ws[p] = max(ws[p], min(x[p], y[p]))
     w = np.empty(u)
     idx = np.empty(u, dtype=np.int64)
     c = np.empty(2 * u - 1)
@@ -48,32 +61,25 @@ def min_max_centroid(a: FloatArray, b: FloatArray, col_a: IntArray, col_b: IntAr
     bits = np.empty(1)
     bits_i = bits.view(np.int64)
     for p in range(k):
-        # A NaN membership comes only from a NaN (or, periodic, infinite) input, which makes
-        # every membership of that input NaN, hence every strength: the point is NaN
-        total = 0.0
+        # min and max do not propagate NaN here; a NaN strength makes the point NaN (as
+        # LayerCake does): a NaN membership comes only from a NaN (or, periodic, infinite)
+        # input, which makes every membership of that input NaN
+        nan = False
+        for s in range(u):
+            w[s] = strength[s, p]
         for i in range(a.shape[1]):
-            total += a[p, i]
+            nan |= a_rows[i, p] != a_rows[i, p]
         for i in range(b.shape[1]):
-            total += b[p, i]
-        if total != total:
+            nan |= b_rows[i, p] != b_rows[i, p]
+        if nan:
             out[p] = np.nan
             continue
+        # descending, ties in set order (np.argsort(-w, kind="stable")): each set's place
         for s in range(u):
-            r0 = seg[s]
-            best = min(a[p, col_a[r0]], b[p, col_b[r0]])
-            for r in range(r0 + 1, seg[s + 1]):
-                best = max(best, min(a[p, col_a[r]], b[p, col_b[r]]))
-            w[s] = best
-        # descending, ties in set order (np.argsort(-w, kind="stable"))
-        for s in range(u):
-            idx[s] = s
-        for i in range(1, u):
-            j = i
-            while j > 0 and w[idx[j - 1]] < w[idx[j]]:
-                t = idx[j - 1]
-                idx[j - 1] = idx[j]
-                idx[j] = t
-                j -= 1
+            place = 0
+            for t in range(u):
+                place += w[t] > w[s] or (w[t] == w[s] and t < s)
+            idx[place] = s
         # queries: S_j at w_(j) (j < u) and at w_(j+1) (j < u - 1); envelope row mask - 1
         mask = 0
         for j in range(u):
@@ -96,12 +102,13 @@ def min_max_centroid(a: FloatArray, b: FloatArray, col_a: IntArray, col_b: IntAr
             lo = np.int64(below[at])
             hi = np.int64(below[at + 1])
             base = e * (n + 1)
-            while lo < hi:  # the first value >= cq inside the bucket
-                mid = (lo + hi) >> 1
-                if vals[base + mid] < cq:
-                    lo = mid + 1
-                else:
-                    hi = mid
+            size = hi - lo
+            while size > 1:  # a fuller bucket (few): halve it down to one value
+                half = size >> 1
+                if vals[base + lo + half] < cq:
+                    lo += half
+                size -= half
+            lo += vals[base + lo] < cq  # (an empty bucket: the next value, >= cq)
             t = base + lo
             area_h[q] = tab[t, 0] + cq * tab[t, 2]
             moment_h[q] = tab[t, 1] + cq * tab[t, 3]

@@ -108,13 +108,13 @@ class LayerCake:
     0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
     """
 
-    __slots__ = ("_at", "_env_lists", "_qa", "_qm", "_ra", "_rank", "_rm", "_tab",
-                 "_tab_list", "_u", "_union", "_width")
+    __slots__ = ("_at", "_env_lists", "_q", "_r", "_rank", "_tab", "_tab_list", "_u",
+                 "_union", "_width")
 
     #: Up to this many points are evaluated one by one in Python floats (a few numpy calls
     #: cost more than the arithmetic); the same IEEE operations in the same order, so the
     #: same bits as the vectorised path.
-    SCALAR_MAX = 6
+    SCALAR_MAX = 2
 
     #: Table budget (envelopes × samples); beyond it the dense aggregation is used.
     MAX_ENTRIES = 1 << 19
@@ -144,9 +144,11 @@ class LayerCake:
         p[:, 1:] = np.cumsum(w, axis=1)
         r_suffix = p[:, n:] - p
         tab = np.concatenate([q, r_suffix], axis=2).reshape(-1, 4)
-        # one contiguous column each: four 1-d gathers beat one gather of 4-wide rows (in
-        # numpy; the compiled kernel reads the rows, one cache line for all four)
-        self._qa, self._qm, self._ra, self._rm = (np.ascontiguousarray(col) for col in tab.T)
+        # Q_area then Q_moment end to end, and R likewise: 1-d gathers beat gathers of
+        # 4-wide rows in numpy (the compiled kernel reads the rows of `tab`, one cache line
+        # for all four)
+        self._q = np.concatenate((tab[:, 0], tab[:, 1]))
+        self._r = np.concatenate((tab[:, 2], tab[:, 3]))
         self._tab = tab
         self._width = n + 1
         self._rank = SortedRows(g)
@@ -186,19 +188,18 @@ class LayerCake:
 
     def area_moment_rows(self, rows: list[FloatArray]) -> FloatArray:
         """(2, k) area and moment for the strengths of the u sets, one (k,) array per set."""
-        w = np.array(rows, dtype=np.float64)  # (u, k)
+        w = np.asarray(rows, dtype=np.float64)  # (u, k)
         k = w.shape[1]
         if k <= self.SCALAR_MAX:
             cols = w.tolist()
             return np.array([self.point([col[i] for col in cols]) for i in range(k)],
                             dtype=np.float64).reshape(k, 2).T
         # Each column sorted on its own (exact, whatever k): descending strengths; ties in
-        # either order give the same bits (see the class docstring). A NaN strength makes
-        # the whole column NaN, as in `point`.
+        # either order give the same bits (see the class docstring). A NaN strength sorts
+        # last and enters the last layer's two terms, so area and moment are NaN, as in
+        # `point`.
         order = np.argsort(-w, axis=0, kind="stable")
         w = w[order, np.arange(k)]
-        if np.isnan(w).any():
-            w[:, np.isnan(w).any(axis=0)] = np.nan
         masks = np.bitwise_or.accumulate(np.left_shift(1, order), axis=0)
         # queries: S_j at its upper end w_(j) (j = 1..u) and at its lower end w_(j+1)
         # (j = 1..u−1; H(0) = 0 for j = u); envelope row: mask − 1
@@ -208,18 +209,22 @@ class LayerCake:
             at = self._at[ef * (self._union.size + 1) + np.searchsorted(self._union, cf)]  # type: ignore[union-attr]
         else:
             at = ef * self._width + self._rank.rank(ef, cf)
-        return np.stack([self._sum_layers((self._qa[at] + cf * self._ra[at]).reshape(-1, k)),
-                         self._sum_layers((self._qm[at] + cf * self._rm[at]).reshape(-1, k))])
+        # area and moment in one pass: the area tables then the moment tables, end to end
+        at = np.concatenate((at, at + self._tab.shape[0]))
+        cf = np.concatenate((cf, cf))
+        h = (self._q[at] + cf * self._r[at]).reshape(2, -1, k)
+        return self._sum_layers(h)
 
     def _sum_layers(self, h: FloatArray) -> FloatArray:
-        """Σ_j [H_j(w_(j)) − H_j(w_(j+1))] from the (2u − 1, k) queried H, in layer order."""
+        """Σ_j [H_j(w_(j)) − H_j(w_(j+1))] from the (2, 2u − 1, k) queried H (area and
+        moment), in layer order."""
         u = self._u
         if u == 1:
-            return h[0]
-        total = h[0] - h[u]
+            return h[:, 0]
+        total = h[:, 0] - h[:, u]
         for j in range(1, u - 1):
-            total = total + (h[j] - h[u + j])
-        return total + h[u - 1]
+            total = total + (h[:, j] - h[:, u + j])
+        return total + h[:, u - 1]
 
     def point(self, w: list[float]) -> tuple[float, float]:
         """`area_moment_rows` for one point in Python floats: the same lookups and the same

@@ -233,6 +233,8 @@ class Memberships:
         values already in range are kept exactly as they are."""
         p = self._period
         assert p is not None
+        if x.size and self._lo <= x.min() and x.max() <= self._top:  # all in range (no NaN)
+            return x
         r = np.fmod(x, p)
         r = r + p * np.ceil((self._lo - r) * self._inv_period)
         return np.where((x >= self._lo) & (x <= self._top), x, r)
