@@ -13,8 +13,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from fuzzapf_cli import load_scenario, simulate
+from fuzzapf_cli.engine import lockstep_metrics
 from fuzzapf_cli.fuzzy import Controller, FuzzySystem, paper_controllers
-from fuzzapf_cli.fuzzy import controller as controller_module
+from fuzzapf_cli.scenario.bundled import resolve_scenario
 
 numba = pytest.importorskip("numba")
 
@@ -47,8 +49,9 @@ def _same_bits(a: np.ndarray, b: np.ndarray) -> None:
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
 @pytest.mark.parametrize("key", ["eta", "k_v_rep"])
 def test_kernel_equals_the_numpy_path_on_the_paper_controllers(key: str) -> None:
-    """60,000 random points (chunks of 4,096, so the numpy path's bucket ranks), bit for bit
-    against the kernel; and against small batches (the union ranks) and single points."""
+    """60,000 random points (chunks of 1,024, so the numpy path's bucket ranks), bit for bit
+    against the kernel; and against small batches (the union ranks), single points (Python
+    floats) and the kernel on 1 to 8 points."""
     c = PAPER[key]
     assert c._compiled is not None and c._compiled.ready()
     rng = np.random.default_rng(13)
@@ -60,18 +63,21 @@ def test_kernel_equals_the_numpy_path_on_the_paper_controllers(key: str) -> None
     _same_bits(compiled[:3000], small)
     single = np.array([c.evaluate(x[0][i], x[1][i]) for i in range(200)])
     _same_bits(compiled[:200], single)
+    few = np.concatenate([c.evaluate(x[0][i:i + n], x[1][i:i + n], compiled=True)
+                          for n in range(1, 9) for i in (n * 10,)])
+    _same_bits(few, np.concatenate([numpy_path[n * 10:n * 11] for n in range(1, 9)]))
 
 
 def test_the_kernel_has_no_fused_multiply_add() -> None:
     """H = Q + c·R must round twice, as numpy does: no FMA in the machine code."""
     from fuzzapf_cli.fuzzy import kernel
 
-    x = np.linspace(0.0, 2.0, controller_module.KERNEL_MIN)
+    x = np.linspace(0.0, 2.0, 100)
     PAPER["eta"].evaluate(x, x, compiled=True)
     cached = kernel.min_max_centroid
     # numba does not show the machine code of cached functions: compile the same function
     # with the same options, without the cache
-    options = {k: v for k, v in cached.targetoptions.items() if k != "cache"}
+    options = {k: v for k, v in cached.targetoptions.items() if k not in ("cache", "nopython")}
     fresh = numba.njit(**options)(cached.py_func)
     for sig in cached.signatures:
         fresh.compile(sig)
@@ -125,17 +131,18 @@ def test_kernel_equals_the_numpy_path_on_random_systems(data: dict[str, Any],
                    c.evaluate(*(v[:300] for v in x)))
 
 
-def test_below_the_threshold_and_by_default_the_kernel_is_not_used(
+def test_lockstep_uses_the_kernel_one_episode_and_default_calls_do_not(
         monkeypatch: pytest.MonkeyPatch) -> None:
-    c = PAPER["eta"]
+    scns = [load_scenario(resolve_scenario("fig6_moving")) for _ in range(2)]
     calls = []
-    monkeypatch.setattr(type(c._compiled), "__call__",
-                        lambda self, flat: calls.append(1) or np.zeros(flat[0].size))
-    x = np.linspace(0.0, 2.0, controller_module.KERNEL_MIN)
-    c.evaluate(x[:-1], x[:-1], compiled=True)
-    c.evaluate(x, x)
+    compiled = type(PAPER["eta"]._compiled)
+    monkeypatch.setattr(compiled, "__call__",
+                        lambda self, flat: calls.append(1) or np.full(flat[0].size, 50.0))
+    x = np.linspace(0.0, 2.0, 5000)
+    PAPER["eta"].evaluate(x, x)
+    simulate(scns[0], "fuzzy")
     assert not calls
-    c.evaluate(x, x, compiled=True)
+    lockstep_metrics(scns, "fuzzy")
     assert calls
 
 

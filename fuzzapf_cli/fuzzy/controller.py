@@ -37,8 +37,9 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 #: Batches are evaluated in chunks of this many points (layer-cake path: a few hundred bytes
-#: of work arrays per point).
-_CHUNK = 4096
+#: of work arrays per point, so a chunk's stay in the L2 cache beside the tables: lockstep
+#: runs measured faster with 1024 than with 4096, with and without the compiled kernel).
+_CHUNK = 1024
 #: From this many points on, the paper's path computes set strengths as rows (one numpy call
 #: per distinct pair of sets, not per rule and point); below, by gathering every rule's.
 _ROWS_MIN = 256
@@ -332,11 +333,10 @@ class Controller:
         axis of one value per output when the system has several; scalars give a numpy float64
         (or a 1-d array of the outputs).
 
-        `compiled`: a batch of at least `KERNEL_MIN` points may run through the compiled
-        kernel (`fuzzy.kernel`, with numba installed: the ``fast`` extra) where the system is
-        one it covers (the paper's kind); the same bits either way. For callers that evaluate
-        large batches many times (the planners in lockstep): the first such call imports
-        numba (~0.4 s).
+        `compiled`: run through the compiled kernel (`fuzzy.kernel`, with numba installed:
+        the ``fast`` extra) where the system is one it covers (the paper's kind); the same
+        bits either way. For callers that evaluate many times (the planner in lockstep): the
+        first such call in a process imports numba and loads the kernel (~0.6 s).
         """
         n = self._n_in
         if len(inputs) != n:
@@ -360,8 +360,7 @@ class Controller:
         step = self._chunk
         if self._single is not None:  # one output: the paper's controllers' path
             run = self._single
-            if compiled and k >= KERNEL_MIN and self._compiled is not None \
-                    and self._compiled.ready():
+            if compiled and self._compiled is not None and self._compiled.ready():
                 run = self._compiled
             if k <= step:
                 res = run(flat)
@@ -584,9 +583,6 @@ class _Compiled:
         return out
 
 
-#: `evaluate(..., compiled=True)` runs the compiled kernel from this many points on (fewer:
-#: numba's call costs more than it saves).
-KERNEL_MIN = 512
 _KERNEL: list[Any] = []  # [the fuzzy.kernel module, or None without numba], once looked up
 
 

@@ -44,12 +44,17 @@ class FuzzyPlanner(ImprovedPlanner):
         the gain. η only inside ρ0 (the distance laws vanish beyond it even when the velocity
         term of eq (10) makes every obstacle active). Where computed they equal `gains` bit
         for bit (a controller's output for a point does not depend on its batch, nor on
-        whether the compiled kernel evaluates it: large lockstep batches, `compiled=True`)."""
+        whether the compiled kernel evaluates it).
+
+        Many episodes in lockstep (a leading episode axis) ask for the compiled kernel
+        (`Controller.evaluate(..., compiled=True)`: numba, when installed); one episode, as
+        `fuzzapf run` simulates, never imports numba."""
         h = reference_direction(w, self.cfg.theta_reference)
         d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
         eta, k_v = np.zeros_like(d), np.zeros_like(d)
         near = active & (rho < w.rho0)
+        many = w.x.ndim > 1
         if near.any():
-            eta[near] = self.eta_ctl.evaluate(d[near], theta[near], compiled=True)
-        k_v[active] = self.k_v_ctl.evaluate(dv[active], theta[active], compiled=True)
+            eta[near] = self.eta_ctl.evaluate(d[near], theta[near], compiled=many)
+        k_v[active] = self.k_v_ctl.evaluate(dv[active], theta[active], compiled=many)
         return eta, k_v
