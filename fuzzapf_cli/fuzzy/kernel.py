@@ -1,8 +1,8 @@
 """The paper's path for large batches as one compiled loop (numba, the optional ``fast`` extra).
 
-Imported only by a batch evaluation that asks for it (``Controller.evaluate(...,
-compiled=True)`` with enough points: the planners in lockstep), never at start-up; numba
-caches the compiled code on disk (``cache=True``), so only the first use on a machine
+Imported only by an evaluation that asks for it (``Controller.evaluate(..., compiled=True)``:
+the fuzzy planner with many episodes in lockstep), never at start-up nor by a single run;
+numba caches the compiled code on disk (``cache=True``), so only the first use on a machine
 compiles. It computes, per point, exactly the numpy path's operations on exactly the same
 values, so it gives the same bits (docs/model.md, "Speed"; tested against the numpy path):
 
