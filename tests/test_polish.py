@@ -86,11 +86,12 @@ def test_the_foxglove_layout_names_topics_and_fields_the_log_has() -> None:
     import json
 
     from fuzzapf_cli.log import CHANNELS, schema_bytes
+    from fuzzapf_cli.log.topics import MAP_CHANNEL
 
     layout = json.loads((Path(__file__).parents[1] / "docs" / "foxglove-layout.json").read_text())
     panels = layout["configById"]
     assert {p.split("!")[0] for p in panels} == {"3D", "Plot"}
-    assert set(panels["3D!fuzzapf"]["topics"]) <= {*CHANNELS, "/map"}
+    assert set(panels["3D!fuzzapf"]["topics"]) <= {*CHANNELS, *MAP_CHANNEL}
     for name, cfg in panels.items():
         for path in cfg.get("paths", []):
             topic, key = path["value"].split(".", 1)

@@ -111,6 +111,14 @@ def test_map_scenario_runs_logs_and_plots(cli, tmp_path: Path) -> None:
     jsonschema.validate(grid, json.loads(schema.data))
     assert grid["column_count"] == 384 and grid["cell_size"]["x"] == pytest.approx(0.5)
     assert grid["pose"]["position"]["x"] == pytest.approx(-100.0)
+    with out.open("rb") as f:
+        (_, schema, message), = [(c.topic, s, m) for s, c, m in make_reader(f).iter_messages(
+            topics=["/map/influence"])]
+    scene = json.loads(message.data)
+    jsonschema.validate(scene, json.loads(schema.data))
+    assert schema.name == "foxglove.SceneUpdate" and message.log_time == 0
+    (line,) = scene["entities"][0]["lines"]
+    assert line["type"] == 2 and len(line["points"]) > 100  # a LINE_LIST round the walls
     back = fzlog.read_log(out)
     assert back.scenario.obstacles[-1].kind == "map"
     np.testing.assert_array_equal(back.record.robot, run.record.robot)
@@ -170,6 +178,35 @@ def test_log_shows_each_wall_and_polygon_influence_boundary(tmp_path: Path) -> N
         drawn += 1
     assert drawn >= 2
     assert gp.influence_outline(np.array([[0.0, 0.0], [1.0, 0.0]]), False, 0.0).size == 0
+
+
+@pytest.mark.parametrize(("yaw", "level"), [(0.0, 1.13), (0.4, 1.13), (0.0, 1.1)])
+def test_a_maps_influence_outline_lies_on_rho0_and_closes(yaw: float, level: float) -> None:
+    """Grid.influence_outline: every end of every piece lies on ρ = ρ0 of the map's own
+    (bilinear) field, and every end inside the grid is shared by exactly two pieces, so
+    the outline is closed, with no stretch missing (a level through cell centres, 1.1 here,
+    may join up to three pieces' ends there); the same map gives the same pieces."""
+    from fuzzapf_cli.geometry import grid as gg
+
+    cells = np.zeros((60, 80), dtype=np.int8)
+    cells[20:30, 10:50] = 100  # a wall
+    cells[35:55, 60:64] = 100  # a post
+    yy, xx = np.mgrid[:60, :80]
+    cells[(xx - 25) ** 2 + (yy - 45) ** 2 < 36] = 100  # a round pillar
+    grid = gg.Grid.from_cells(cells, 0.2, (1.0, -2.0), yaw)
+    seg = grid.influence_outline(level)
+    assert len(seg) > 100 and np.all(np.any(seg[:, 0] != seg[:, 1], axis=-1))
+    pts = seg.reshape(-1, 2)
+    rho, _ = gg.grid_distance(pts, grid.sdf, grid.origin, grid.resolution, grid.yaw)
+    np.testing.assert_allclose(rho, level, atol=1e-9)
+    _, counts = np.unique(np.round(pts, 9), axis=0, return_counts=True)
+    assert set(counts.tolist()) <= ({2} if level == 1.13 else {2, 4, 6})
+    assert (counts == 2).mean() > 0.9
+    np.testing.assert_array_equal(gg.Grid.from_cells(cells, 0.2, (1.0, -2.0), yaw)
+                                  .influence_outline(level), seg)
+    empty = gg.Grid.from_cells(np.zeros((5, 5), dtype=np.int8), 0.2, (0, 0), 0.0,
+                               unknown_occupied=False)
+    assert empty.influence_outline(1.0).shape == (0, 2, 2)
 
 
 def test_map_errors_are_located(tmp_path: Path) -> None:

@@ -137,6 +137,48 @@ def point_distance(x: float, y: float, sdf: FloatArray, origin: tuple[float, flo
     return rho, gx, gy
 
 
+# marching squares: the case (corners below the level: 1 at (i, j), 2 at (i+1, j), 4 at
+# (i+1, j+1), 8 at (i, j+1)) -> the pairs of cell edges the level crosses (0 bottom,
+# 1 right, 2 top, 3 left); the saddles 5 and 10 by whether the cell's mean is below
+_ISO_PAIRS: dict[tuple[int, bool | None], tuple[tuple[int, int], ...]] = {
+    (1, None): ((3, 0),), (2, None): ((0, 1),), (3, None): ((3, 1),), (4, None): ((1, 2),),
+    (6, None): ((0, 2),), (7, None): ((3, 2),), (8, None): ((2, 3),), (9, None): ((0, 2),),
+    (11, None): ((1, 2),), (12, None): ((3, 1),), (13, None): ((0, 1),),
+    (14, None): ((3, 0),),
+    (5, True): ((0, 1), (2, 3)), (5, False): ((3, 0), (1, 2)),
+    (10, True): ((3, 0), (1, 2)), (10, False): ((0, 1), (2, 3)),
+}
+
+
+def iso_segments(field: FloatArray, level: float) -> FloatArray:
+    """The level set {field = level} of samples on a unit grid (field[j, i] at (i, j)) as
+    line segments (M, 2, 2) in those sample coordinates: marching squares, each crossing
+    linear along its cell edge (where the bilinear interpolant crosses the level there
+    too), a saddle cell split by the sign of its mean. Sorted, so the same field gives the
+    same segments in the same order."""
+    f = np.asarray(field, dtype=np.float64) - level
+    corners = (f[:-1, :-1], f[:-1, 1:], f[1:, 1:], f[1:, :-1])
+    case = sum((c < 0.0).astype(np.int8) << k for k, c in enumerate(corners))
+    jj, ii = np.nonzero((case != 0) & (case != 15))
+    fa, fb, fc, fd = (c[jj, ii] for c in corners)
+    cs = case[jj, ii]
+    with np.errstate(invalid="ignore"):
+        below = (fa + fb + fc + fd) < 0.0
+    i, j = ii.astype(np.float64), jj.astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # where the level crosses each edge (only used on edges whose ends differ in sign)
+        ends = (np.stack([i + fa / (fa - fb), j], -1), np.stack([i + 1.0, j + fb / (fb - fc)], -1),
+                np.stack([i + fd / (fd - fc), j + 1.0], -1), np.stack([i, j + fa / (fa - fd)], -1))
+    out = [np.zeros((0, 2, 2))]
+    for (k, centre), pairs in _ISO_PAIRS.items():
+        sel = (cs == k) if centre is None else (cs == k) & (below == centre)
+        for e0, e1 in pairs:
+            out.append(np.stack([ends[e0][sel], ends[e1][sel]], axis=1))
+    seg = np.concatenate(out)
+    seg = seg[np.any(seg[:, 0] != seg[:, 1], axis=-1)]  # a level through a sample: no pieces
+    return seg[np.lexsort((seg[:, 1, 1], seg[:, 1, 0], seg[:, 0, 1], seg[:, 0, 0]))]
+
+
 @register_shape("map")
 class Grid(Shape):
     """An occupancy-grid map as one obstacle whose reference point is the world origin: ρ
@@ -372,7 +414,21 @@ class Grid(Shape):
         return shapes[0]
 
     def scene_primitives(self, i, at, influence, body_rgba, influence_rgba):  # type: ignore[no-untyped-def]
-        return {}  # the log publishes the map once, as a foxglove.Grid on /map
+        return {}  # the log publishes the map once: a Grid on /map, `influence_outline`
+
+    def influence_outline(self, influence: float) -> FloatArray:
+        """The boundary of the map's influence region {ρ ≤ ρ0} (robot radius 0, as for the
+        other shapes' outlines) as line segments (M, 2, 2) in world coordinates (scenario
+        units): the ρ0 level set of the distance field (`iso_segments` on its cell
+        centres), a Foxglove LINE_LIST. Nothing for a map without an occupied cell."""
+        if not np.isfinite(self.sdf).all():
+            return np.zeros((0, 2, 2))
+        seg = (iso_segments(self.sdf, influence) + 0.5) * self.resolution
+        if self.yaw:
+            c, s = np.cos(self.yaw), np.sin(self.yaw)
+            seg = np.stack([c * seg[..., 0] - s * seg[..., 1],
+                            s * seg[..., 0] + c * seg[..., 1]], axis=-1)
+        return seg + self.origin
 
     def draw(self, ax, i, centre, influence, colour, *, alpha=1.0, zorder=2.0):  # type: ignore[no-untyped-def]
         """The occupancy under everything: occupied dark, unknown light grey, free white."""

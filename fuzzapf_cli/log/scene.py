@@ -104,7 +104,7 @@ def scene_template(run: Run, numbers: Numbers, arrow_scale: float, arrow_max: fl
     ]
     for j, ob in enumerate(scn.obstacles):
         if ob.kind == "map":
-            continue  # published once on /map as a foxglove.Grid (map_message)
+            continue  # published once: /map (map_message), /map/influence (map_influence)
         ox, oy = rec.obstacles[:, j, 0], rec.obstacles[:, j, 1]
         name = ob.name or f"obstacles[{j}]"
         meta = [{"key": "name", "value": name.replace("\x00", "")},
@@ -174,4 +174,26 @@ def map_message(run: Run) -> dict[str, Any] | None:
                        for k, c in enumerate(("red", "green", "blue", "alpha"))],
             "data": base64.b64encode(rgba.tobytes()).decode(),
         }
+    return None
+
+
+def map_influence(run: Run) -> dict[str, Any] | None:
+    """The boundary of the map's influence region (ρ = ρ0, `Grid.influence_outline`) as one
+    foxglove.SceneUpdate with a LINE_LIST, published once (the per-step /scene carries each
+    disc's and polygon's own; a map's outline has hundreds of pieces), or None without a
+    map. Coloured as the polygons' influence lines."""
+    for ob in run.scenario.obstacles:
+        if ob.kind != "map":
+            continue
+        seg = ob.shape().influence_outline(ob.influence).reshape(-1, 2)
+        rgba = (*INFLUENCE_RGBA[:3], max(INFLUENCE_RGBA[3], 0.5))
+        line = {"type": 2, "pose": {"position": {"x": 0.0, "y": 0.0, "z": 0.0},
+                                    "orientation": _IDENTITY},
+                "thickness": 0.03, "scale_invariant": False,
+                "points": [{"x": float(x), "y": float(y), "z": 0.01} for x, y in seg],
+                "color": _rgba(rgba), "colors": [], "indices": []}
+        ent = _entity("map/influence", lines=[line], metadata=[
+            {"key": "influence", "value": repr(ob.influence)}])
+        ent["timestamp"] = {"sec": 0, "nsec": 0}
+        return {"deletions": [], "entities": [ent]}
     return None

@@ -69,8 +69,12 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "/summary": ("fuzzapf.Summary", "fuzzapf/Summary.json"),
 }
 
-#: registered only in logs of scenarios with an occupancy-grid map (one message at t = 0)
-MAP_CHANNEL: dict[str, tuple[str, str]] = {"/map": ("foxglove.Grid", "foxglove/Grid.json")}
+#: registered only in logs of scenarios with an occupancy-grid map (one message each at
+#: t = 0): the map, and the boundary of its influence region
+MAP_CHANNEL: dict[str, tuple[str, str]] = {
+    "/map": ("foxglove.Grid", "foxglove/Grid.json"),
+    "/map/influence": ("foxglove.SceneUpdate", "foxglove/SceneUpdate.json"),
+}
 
 
 class LogError(FuzzapfError, ValueError):

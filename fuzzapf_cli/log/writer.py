@@ -21,6 +21,7 @@ from .maps import map_attachments
 from .scene import (
     arrow_scale,
     force_arrow_scale,
+    map_influence,
     map_message,
     quat_of,
     scene_template,
@@ -182,13 +183,18 @@ def _write(run: Run, out: Any, chunks: Iterable[Record], n: int,
     for att_name, data in map_attachments(scn):  # a moved log still finds its maps
         writer.add_attachment(create_time=0, log_time=0, name=att_name,
                               media_type="application/octet-stream", data=data)
-    grid_msg = map_message(run)
-    if grid_msg is not None:  # the map, once, before the first step (latched)
-        gname, _ = MAP_CHANNEL["/map"]
-        sid = writer.register_schema(name=gname, encoding="jsonschema",
-                                     data=schema_record("/map"))
-        mid = writer.register_channel(topic="/map", message_encoding="json", schema_id=sid)
-        writer.add_message(mid, 0, dumps(grid_msg).encode(), 0, 0)
+    # the map and the boundary of its influence, once, before the first step (latched);
+    # the influence is a SceneUpdate, whose schema /scene registered already
+    for topic, msg in (("/map", map_message(run)), ("/map/influence", map_influence(run))):
+        if msg is None:
+            continue
+        gname, _ = MAP_CHANNEL[topic]
+        sid = next((schema_ids[t] for t in schema_ids if CHANNELS[t][0] == gname), None)
+        if sid is None:
+            sid = writer.register_schema(name=gname, encoding="jsonschema",
+                                         data=schema_record(topic))
+        mid = writer.register_channel(topic=topic, message_encoding="json", schema_id=sid)
+        writer.add_message(mid, 0, dumps(msg).encode(), 0, 0)
     is_path = set(steps)
     trail: list[bytes] = []  # pose texts of the steps i % stride == 0 so far
     t, offset = 0, 0
