@@ -180,6 +180,53 @@ def test_log_shows_each_wall_and_polygon_influence_boundary(tmp_path: Path) -> N
     assert gp.influence_outline(np.array([[0.0, 0.0], [1.0, 0.0]]), False, 0.0).size == 0
 
 
+#: outlines whose edges cross one another (closed and open) and a concave one; "zig" has a
+#: small cell whose stretch of ρ0-boundary the sampled outline (8 parts an edge) missed
+CROSSING_OUTLINES = {
+    "bowtie": ([[0, 0], [4, 4], [4, 0], [0, 4]], True),
+    "star": ([[0, 3], [1.8, -2.4], [-2.9, 0.9], [2.9, 0.9], [-1.8, -2.4]], True),
+    "zig": ([[0, 0], [6, 0], [6, 1], [1, 1], [1, -2], [3, -2], [3, 2]], True),
+    "open_cross": ([[0, 0], [4, 4], [4, 0], [0, 4]], False),
+    "L": ([[0, 0], [4, 0], [4, 1], [1, 1], [1, 3], [0, 3]], True),
+}
+
+
+@pytest.mark.parametrize("r", [0.3, 1.0, 2.5])
+@pytest.mark.parametrize("name", list(CROSSING_OUTLINES))
+def test_polygon_influence_outline_misses_no_stretch(name: str, r: float) -> None:
+    """polygon.influence_outline against the exact boundary {ρ = ρ0}, sampled densely on
+    every offset line and vertex circle (kept where ρ = ρ0): every one of those points
+    lies within a chord's sagitta of the drawn outline, every drawn point is at ρ0, and
+    every end meets another (closed), also where edges cross each other."""
+    from fuzzapf_cli.geometry import polygon as gp
+
+    v, closed = np.array(CROSSING_OUTLINES[name][0], dtype=float), CROSSING_OUTLINES[name][1]
+    body = gp.Polygon.from_vertices(v, closed)
+    seg = gp.influence_outline(v, closed, r)
+    rho, _ = body.clearance(seg.reshape(-1, 1, 2))
+    assert np.abs(rho - r).max() < 1e-7
+    n = 1500
+    a, b = gp.edges_of([v], [closed])
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    cand = []
+    for p, q in zip(a[0], b[0], strict=True):
+        e = q - p
+        nrm = np.array([-e[1], e[0]]) / np.hypot(*e) * r
+        cand += [p + nrm + t * e, p - nrm + t * e]
+    th = np.linspace(0.0, 2 * np.pi, n)
+    cand += [c + r * np.stack([np.cos(th), np.sin(th)], axis=-1) for c in v]
+    cand = np.concatenate(cand)
+    on, _ = body.clearance(cand[:, None, :])
+    truth = cand[np.abs(on[:, 0] - r) < 1e-9]
+    p0, d = seg[:, 0], seg[:, 1] - seg[:, 0]
+    s = np.clip(((truth[:, None] - p0) * d).sum(-1) / (d * d).sum(-1), 0.0, 1.0)
+    gap = np.hypot(*(truth[:, None] - p0 - s[..., None] * d).transpose(2, 0, 1)).min(axis=1)
+    assert gap.max() <= r * (1 - math.cos(math.pi / 24)) + 1e-9
+    ends = seg.reshape(-1, 2)
+    near = np.hypot(*(ends[:, None] - ends[None]).transpose(2, 0, 1)) < 1e-6
+    assert ((near.sum(axis=1) % 2) == 0).all()
+
+
 @pytest.mark.parametrize(("yaw", "level"), [(0.0, 1.13), (0.4, 1.13), (0.0, 1.1)])
 def test_a_maps_influence_outline_lies_on_rho0_and_closes(yaw: float, level: float) -> None:
     """Grid.influence_outline: every end of every piece lies on ρ = ρ0 of the map's own

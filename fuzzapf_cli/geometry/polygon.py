@@ -311,92 +311,91 @@ def first_contact(rel: FloatArray, disp: FloatArray, ed: Edges,
 
 
 def influence_outline(v: FloatArray, closed: bool, influence: float,
-                      arc_step: float = np.pi / 24, line_parts: int = 8) -> FloatArray:
+                      arc_step: float = np.pi / 24) -> FloatArray:
     """The boundary of an outline's influence region {ρ ≤ ρ0} outside it, as line segments
     (M, 2, 2) in the outline's frame (a Foxglove LINE_LIST).
 
     That boundary is made of pieces of the edges' offsets at distance ρ0 (each edge's two
-    parallel lines, a circle round each vertex): each is sampled (arcs every `arc_step` and
-    at the edges' normals, where an arc meets a line; lines in `line_parts`), a part between
-    two samples kept where the distance to the whole outline is ρ0 at both (no other edge
-    nearer, not inside), and where a part leaves the boundary its end is found by
-    bisection. The points lie on the exact offset curve (arcs drawn as chords); a stretch
-    of boundary shorter than a part between two samples that are off it is not drawn."""
+    parallel lines, a circle round each vertex). Along one offset curve a point stops or
+    starts being on the boundary only where another edge comes nearer than ρ0, i.e. where
+    the curve meets another edge's offset curve (or, on a vertex circle, at the normals of
+    its own edges, where it enters their band). So each curve is cut at all of those
+    points — every intersection of the lines and circles with each other, in closed form —
+    and a piece between two cuts is kept when its middle is at distance ρ0 of the outline
+    (`Polygon.clearance`, so inside a closed outline is never kept). Exact whatever the
+    outline, also self-crossing ones, whose little cells have boundary stretches shorter
+    than any fixed sampling; arcs are drawn as chords of at most `arc_step`."""
     v = np.asarray(v, dtype=np.float64)
     r = float(influence)
     if not (r > 0.0 and np.isfinite(r)):
         return np.zeros((0, 2, 2))
     a, b = edges_of([v], [closed])
-    body = Polygon(a, b, [closed], [v])
     e = b[0] - a[0]
     length = np.hypot(e[:, 0], e[:, 1])
     real = length > 0.0
     nrm = np.stack([-e[real, 1], e[real, 0]], axis=-1) / length[real, None] * r
-    p0 = np.concatenate([a[0][real] + nrm, a[0][real] - nrm])
-    p1 = np.concatenate([b[0][real] + nrm, b[0][real] - nrm])
-    centres = np.unique(v, axis=0)
+    p0 = np.concatenate([a[0][real] + nrm, a[0][real] - nrm])  # the offset lines
+    d = np.concatenate([e[real], e[real]])
+    centres = np.unique(v, axis=0)  # the vertex circles
+    body = Polygon.from_vertices(v, closed)
     tol = 1e-9 * (1.0 + r + float(np.abs(v).max()))
 
     def on(points: FloatArray) -> BoolArray:
-        """Where points (..., 2) lie on the boundary: ρ = ρ0 (to rounding)."""
-        rho, _ = body.clearance(points.reshape(-1, 1, 2))
-        return (np.abs(rho[:, 0] - r) <= tol).reshape(points.shape[:-1])
+        """Where points (n, 2) lie on the boundary: ρ = ρ0 (to rounding)."""
+        rho, _ = body.clearance(points[:, None, :])
+        return np.abs(rho[:, 0] - r) <= tol
 
-    def line(t: FloatArray, i: NDArray[np.intp]) -> FloatArray:
-        return p0[i] + t[..., None] * (p1[i] - p0[i])
-
-    def arc(t: FloatArray, i: NDArray[np.intp]) -> FloatArray:
-        return centres[i] + r * np.stack([np.cos(t), np.sin(t)], axis=-1)
-
-    # the arcs' samples: uniform, and the normals of the edges that end at the vertex
-    uniform = np.linspace(0.0, 2 * np.pi, max(int(np.ceil(2 * np.pi / arc_step)), 8) + 1)
-    normal = np.arctan2(nrm[:, 1], nrm[:, 0]) % (2 * np.pi)
-    normal = np.concatenate([normal, (normal + np.pi) % (2 * np.pi)])
-    ends_at = np.concatenate([a[0][real], b[0][real]])
-    arc_t = []
-    for c in centres:
-        mine = np.all(ends_at == c, axis=1)
-        arc_t.append(np.unique(np.concatenate([
-            uniform, normal[np.tile(mine[: len(nrm)] | mine[len(nrm):], 2)]])))
-    width = max(len(t) for t in arc_t)
-    tangent = np.array([np.pad(np.isin(t % (2 * np.pi), normal), (0, width - len(t)))
-                        for t in arc_t])
-    arc_t = np.array([np.pad(t, (0, width - len(t)), constant_values=2 * np.pi)
-                      for t in arc_t])
-    line_t = np.linspace(0.0, 1.0, line_parts + 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # line i meets line j at t_i = ((p0_j − p0_i) × d_j) / (d_i × d_j), s_j likewise
+        w = p0[None, :, :] - p0[:, None, :]
+        den = _cross(d[:, None, :], d[None, :, :])
+        t_ll = _cross(w, d[None, :, :]) / den
+        s_ll = _cross(w, d[:, None, :]) / den
+        t_ll = np.where((s_ll >= 0.0) & (s_ll <= 1.0), t_ll, np.nan)
+        # line i meets circle c where |p0_i + t·d_i − c|² = r²
+        wc = p0[:, None, :] - centres[None, :, :]
+        dd = _dot(d, d)[:, None]
+        half_b = _dot(wc, d[:, None, :])
+        disc = half_b * half_b - dd * (_dot(wc, wc) - r * r)
+        root = np.sqrt(np.where(disc >= 0.0, disc, np.nan))
+        t_lc = np.stack([(-half_b - root) / dd, (-half_b + root) / dd], axis=-1)  # (L, V, 2)
+    t_lc_ok = np.where((t_lc >= 0.0) & (t_lc <= 1.0), t_lc, np.nan)
     segments = [np.zeros((0, 2, 2))]
-    for at, count, grid, touch in (
-            (line, len(p0), line_t, np.zeros((1, len(line_t)), dtype=bool)),
-            (arc, len(centres), arc_t, tangent)):
-        if not count:
-            continue
-        rows = np.arange(count)[:, None]
-        t = np.broadcast_to(grid, (count, grid.shape[-1]))
-        touch = np.broadcast_to(touch, t.shape)
-        pts = at(t, rows)
-        ok = on(pts)
-        lo, hi = t[:, :-1], t[:, 1:]
-        whole = ok[:, :-1] & ok[:, 1:]
-        if at is line:  # one segment per run of whole parts (they are collinear)
-            run = np.diff(np.pad(whole, ((0, 0), (1, 1))).astype(np.int8), axis=1)
-            (i0, j0), (_, j1) = np.nonzero(run == 1), np.nonzero(run == -1)
-            segments.append(np.stack([pts[i0, j0], pts[i0, j1]], axis=1))
-        else:
-            segments.append(np.stack([pts[:, :-1][whole], pts[:, 1:][whole]], axis=1))
-        # One end on the boundary: bisect toward the other for where the part leaves it
-        # (a crossing with another edge's offset). From a tangent point an arc leaves into
-        # its own edge's band: nothing to draw (and bisection would stop short there).
-        for kept, other, ends in ((lo, hi, ok[:, :-1] & ~ok[:, 1:] & ~touch[:, :-1]),
-                                  (hi, lo, ~ok[:, :-1] & ok[:, 1:] & ~touch[:, 1:])):
-            i, j = np.nonzero(ends)
-            good, bad = kept[i, j], other[i, j]
-            for _ in range(40):
-                mid = 0.5 * (good + bad)
-                m_ok = on(at(mid, i))
-                good, bad = np.where(m_ok, mid, good), np.where(m_ok, bad, mid)
-            segments.append(np.stack([at(kept[i, j], i), at(good, i)], axis=1))
+    # lines: cut at every crossing, keep the pieces whose middle is on the boundary, one
+    # segment per run of kept pieces (they are collinear)
+    for i in range(len(p0)):
+        cuts = np.concatenate([[0.0, 1.0], t_ll[i], t_lc[i].ravel()])
+        cuts = np.unique(cuts[(cuts >= 0.0) & (cuts <= 1.0)])  # NaN: no crossing
+        lo, hi = cuts[:-1], cuts[1:]
+        keep = on(p0[i] + (0.5 * (lo + hi))[:, None] * d[i]) & (hi > lo)
+        run = np.diff(np.concatenate([[0], keep.astype(np.int8), [0]]))
+        for k0, k1 in zip(np.flatnonzero(run == 1), np.flatnonzero(run == -1), strict=True):
+            segments.append(np.stack([p0[i] + lo[k0] * d[i], p0[i] + hi[k1 - 1] * d[i]])[None])
+    # circles: cut where the lines and the other circles meet them and at the normals of
+    # the edges (where a vertex's own edges' bands begin)
+    normal = np.arctan2(nrm[:, 1], nrm[:, 0])
+    normal = np.concatenate([normal, normal + np.pi])
+    for c_i, c in enumerate(centres):
+        pts = p0[:, None, :] + t_lc_ok[:, c_i, :, None] * d[:, None, :]
+        ang = [np.arctan2(pts[..., 1] - c[1], pts[..., 0] - c[0]).ravel(), normal]
+        off = centres - c
+        dist = np.hypot(off[:, 0], off[:, 1])
+        near = (dist > 0.0) & (dist <= 2.0 * r)
+        base = np.arctan2(off[near, 1], off[near, 0])
+        spread = np.arccos(np.minimum(dist[near] / (2.0 * r), 1.0))
+        ang += [base - spread, base + spread]
+        ang = np.concatenate(ang)
+        cuts = np.unique(np.concatenate([[0.0, 2 * np.pi],
+                                         np.mod(ang[np.isfinite(ang)], 2 * np.pi)]))
+        lo, hi = cuts[:-1], cuts[1:]
+        mid = 0.5 * (lo + hi)
+        keep = on(c + r * np.stack([np.cos(mid), np.sin(mid)], axis=-1)) & (hi > lo)
+        for t0, t1 in zip(lo[keep], hi[keep], strict=True):
+            t = np.linspace(t0, t1, max(int(np.ceil((t1 - t0) / arc_step)), 1) + 1)
+            q = c + r * np.stack([np.cos(t), np.sin(t)], axis=-1)
+            segments.append(np.stack([q[:-1], q[1:]], axis=1))
     out = np.concatenate(segments)
-    return out[np.any(out[:, 0] != out[:, 1], axis=-1)]  # no zero-length pieces (padding)
+    return out[np.any(out[:, 0] != out[:, 1], axis=-1)]  # no zero-length pieces
 
 
 def signed_area(v: FloatArray) -> float:
