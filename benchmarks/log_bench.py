@@ -23,8 +23,9 @@ does), interleaved with ours and the library's, and prints both ratios (`base ->
 whether the two logs have the same bytes.
 
 Figures are CPU times of this process (`time.process_time`: on a shared machine wall time
-would count other processes' work), medians over the repeats, interleaved so a busy machine
-slows all sides alike, after one warm-up run (imports, caches). Exit status 1 when a ratio
+would count other processes' work), medians over the repeats (`--best`: the fastest of
+them, best-of-N), interleaved so a busy machine slows all sides alike, after one warm-up run
+(imports, caches). Exit status 1 when a ratio
 is above its goal.
 """
 
@@ -118,7 +119,7 @@ def _timed(fn: Any, *args: Any) -> tuple[float, Any]:
 
 
 def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
-          steps: int | None = None, base: Any = None) -> bool:
+          steps: int | None = None, base: Any = None, best: bool = False) -> bool:
     ours_path, lib_path, base_path = tmp / "ours.mcap", tmp / "library.mcap", tmp / "base.mcap"
     bulk_path = tmp / "bulk.mcap"
     run: Run = simulate(scn, planner)
@@ -148,11 +149,12 @@ def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
         sim_s.append(t_sim)
         log_s.append(t_log)
         lib_s.append(t_lib)
-    sim, log, lib, bulk = (statistics.median(v) for v in (sim_s, log_s, lib_s, bulk_s))
+    stat = min if best else statistics.median
+    sim, log, lib, bulk = (stat(v) for v in (sim_s, log_s, lib_s, bulk_s))
     n, msgs = len(run.record), len(recorded.messages)
     run_ratio, lib_ratio = (sim + log) / sim, log / lib
     print(f"scenario {scn.name}, planner {planner}: {n} steps, {msgs} messages, "
-          f"{repeats} repeats (median)")
+          f"{repeats} repeats ({'best' if best else 'median'})")
     print(f"  simulate only            {sim * 1e3:9.1f} ms")
     print(f"  write log (ours)         {log * 1e3:9.1f} ms   ({log / n * 1e6:.1f} µs/step, "
           f"{log / msgs * 1e6:.1f} µs/message)")
@@ -162,7 +164,7 @@ def bench(scn: Scenario, planner: str, repeats: int, tmp: Path, *,
     print(f"  ours / library           {lib_ratio:9.2f} x    (goal <= {GOAL_LIBRARY} x)")
     print(f"  ours / container         {log / bulk:9.2f} x    (encoding on top of the container)")
     if base is not None:
-        old = statistics.median(base_s)
+        old = stat(base_s)
         same = base_path.read_bytes() == ours_path.read_bytes()
         print(f"  write log (base)         {old * 1e3:9.1f} ms   ours / library: base "
               f"{old / lib:.2f} x -> now {lib_ratio:.2f} x; log bytes "
@@ -180,6 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--long-repeats", type=int, default=3)
     ap.add_argument("--no-long", action="store_true", help="skip the 20,000-step scenario")
     ap.add_argument("--base", metavar="REF", help="also write the logs with the package at REF")
+    ap.add_argument("--best", action="store_true", help="the fastest repeat, not the median")
     args = ap.parse_args(argv)
 
     scn = load_scenario(resolve_scenario(args.scenario))
@@ -191,12 +194,13 @@ def main(argv: list[str] | None = None) -> int:
 
             base = base_package(args.base, src)
             base.log = importlib.import_module("fuzzapf_cli_base.log")
-        ok &= bench(scn, args.planner or scn.planner.kind, args.repeats, Path(tmp), base=base)
+        ok &= bench(scn, args.planner or scn.planner.kind, args.repeats, Path(tmp), base=base,
+                    best=args.best)
         if not args.no_long:
             print()
             long = parse_scenario(LONG, "log_bench_long")
             ok &= bench(long, long.planner.kind, args.long_repeats, Path(tmp),
-                        steps=long.sim.max_steps, base=base)
+                        steps=long.sim.max_steps, base=base, best=args.best)
     return 0 if ok else 1
 
 

@@ -9,7 +9,8 @@
 * `fuzzapf run fig6_moving` with and without its MCAP log against
   `python -c "import numpy, pydantic"` (the floor of any run: the libraries it needs).
 
-Every command is a fresh interpreter; the figures are medians over the repeats, run
+Every command is a fresh interpreter; the figures are medians over the repeats (`--best`:
+the fastest of them, best-of-N: on a shared machine the least disturbed), run
 interleaved so a busy machine slows all sides alike, after one warm-up round (disk cache,
 bytecode caches).
 Exit status 1 when the help ratio is above the goal.
@@ -78,6 +79,7 @@ def _wall(cmd: list[str], cwd: Path) -> float:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--best", action="store_true", help="the fastest repeat, not the median")
     args = ap.parse_args(argv)
 
     fz = _fuzzapf()
@@ -101,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
         for _ in range(args.repeats):
             for name, cmd in cases.items():
                 times[name].append(_wall(cmd, work))
-    med = {k: statistics.median(v) for k, v in times.items()}
+    stat = min if args.best else statistics.median
+    med = {k: stat(v) for k, v in times.items()}
     width = max(map(len, med))
     for name, t in med.items():
         print(f"{name:<{width}}  {t * 1e3:8.1f} ms")
