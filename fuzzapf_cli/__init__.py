@@ -3,7 +3,7 @@
 The public API, importable from the package itself (`from fuzzapf_cli import simulate`):
 
 - `load_scenario(path) -> Scenario`, raising `ScenarioError` (located problems);
-- `simulate(scenario, planner=None) -> Run` (the engine);
+- `simulate(scenario, planner=None) -> Run` (the engine; `Run` is also what `read_log` gives);
 - `write_log(run, path)`, `read_log(path)`, `summarize_log(path)` (MCAP logs);
 - `planner_names()`, `make_planner(config, kind)`, `register(name)` (the planner registry);
 - `Controller`, `paper_controllers()` (the fuzzy controllers);
@@ -25,6 +25,7 @@ _EXPORTS = {
     "load_scenario": "fuzzapf_cli.scenario",
     "ScenarioError": "fuzzapf_cli.scenario",
     "simulate": "fuzzapf_cli.engine",
+    "Run": "fuzzapf_cli.engine",
     "write_log": "fuzzapf_cli.log",
     "read_log": "fuzzapf_cli.log",
     "summarize_log": "fuzzapf_cli.log",
@@ -39,6 +40,7 @@ _EXPORTS = {
 __all__ = [
     "Controller",
     "FuzzapfError",
+    "Run",
     "ScenarioError",
     "__version__",
     "load_scenario",
@@ -53,7 +55,7 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:  # what a type checker and an IDE see; at run time __getattr__ imports
-    from .engine import simulate
+    from .engine import Run, simulate
     from .errors import FuzzapfError
     from .fuzzy import Controller, paper_controllers
     from .log import read_log, summarize_log, write_log

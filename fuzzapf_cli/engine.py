@@ -202,6 +202,15 @@ class Run:
     metrics: Metrics
     source: RunSource | None = None
 
+    def __repr__(self) -> str:
+        # short (no arrays), and a logged run's scenario is not parsed for it
+        scn = self.__dict__.get("_scenario")
+        name = scn.name if scn is not None else "<not parsed>"
+        rows = "streamed" if self.record is None else f"{len(self.record)} rows"
+        source = "" if self.source is None else f", source={str(self.source.path)!r}"
+        return (f"Run({name!r}, {self.planner!r}, {rows}, outcome "
+                f"{self.metrics.outcome!r}{source})")
+
 
 class SimulationError(FuzzapfError, ValueError):
     """The scenario cannot be simulated (its numbers overflow): a user error, not a bug."""

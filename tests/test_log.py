@@ -770,6 +770,8 @@ def test_a_log_whose_scenario_no_longer_validates_still_reads_and_diffs(
     np.testing.assert_array_equal(back.record.robot, run.record.robot)
     assert back.metrics == run.metrics and back.source.scenario_name == run.scenario.name
     assert cli("diff", log, log).exit_code == 0
+    assert repr(back) == (f"Run('<not parsed>', 'fuzzy', {len(run.record)} rows, outcome "
+                          f"{run.metrics.outcome!r}, source={str(log)!r})")
     with pytest.raises(ScenarioError, match=r"old\.mcap:scenario\.yaml.*robot\.radius"):
         back.scenario  # noqa: B018
     plotted = cli("plot", log, "-o", tmp_path / "old.png")
