@@ -455,6 +455,30 @@ def test_layer_cake_equals_dense_aggregation_with_ties(ctls: dict[str, Controlle
     assert (cake.area_moment(s[::11]) == 0.0).all()
 
 
+@pytest.mark.parametrize("key", ["eta", "k_v_rep"])
+def test_layer_cake_union_ranks_give_the_bucket_ranks_bits(ctls: dict[str, Controller],
+                                                           key: str) -> None:
+    """Below 256 points the layer cake ranks its queries through the union of the envelope
+    values, from 256 on through `SortedRows`' buckets: the same area and moment, bit for bit
+    (with ties, zeros, ones, subnormals and NaN)."""
+    cake = ctls[key]._outputs[0].cake
+    assert cake is not None and cake._at is not None
+    u = len(ctls[key]._outputs[0].used)
+    rng = np.random.default_rng(17)
+    s = rng.uniform(0, 1, (2000, u))
+    s[::3, 1] = s[::3, 0]
+    s[::4] = s[::4, :1]
+    s[::5, -1] = 0.0
+    s[::7, 0] = 1.0
+    s[::9, 1] = 5e-324
+    s[::13, 0] = np.nan
+    s[::17] = cake._union[rng.integers(0, cake._union.size, (s[::17].shape))]  # on a value
+    big = cake.area_moment(s)
+    small = np.concatenate([cake.area_moment(s[i:i + 200]) for i in range(0, 2000, 200)],
+                           axis=1)
+    assert big.tobytes() == small.tobytes()
+
+
 @settings(max_examples=80)
 @given(st.lists(st.lists(st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.5, 1.0]),
                                    st.floats(0.0, 1e-300)), min_size=1, max_size=60),

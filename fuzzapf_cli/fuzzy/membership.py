@@ -262,18 +262,28 @@ def _group(kind: str, idx: NDArray[np.intp], params: FloatArray, centre: FloatAr
     if kind == "gaussmf":
         mean = params[1].copy()
         k = -0.5 / params[0] ** 2
+        # exp((x − c)² · (−1/2σ²)); in place: the same operations in the same order as the
+        # expression, fewer temporaries (a lockstep batch is thousands of points)
         if period is None:
             def gauss(xc: FloatArray) -> FloatArray:
                 dist = xc - mean
-                return np.exp(dist * dist * k)
+                dist *= dist
+                dist *= k
+                return np.exp(dist, out=dist)
             return idx, gauss
         inv = 1.0 / period
 
         def gauss_periodic(xc: FloatArray) -> FloatArray:
             dist = xc - mean
-            # rint, not %: several times faster; ±P/2 stays ±P/2, the same |distance|
-            dist = dist - period * np.rint(dist * inv)
-            return np.exp(dist * dist * k)
+            # dist − P·rint(dist / P); rint, not %: several times faster; ±P/2 stays ±P/2,
+            # the same |distance|
+            turns = dist * inv
+            np.rint(turns, out=turns)
+            turns *= period
+            dist -= turns
+            dist *= dist
+            dist *= k
+            return np.exp(dist, out=dist)
         return idx, gauss_periodic
     if kind in ("trimf", "trapmf"):
         a, b, c, d = (params if kind == "trapmf" else params[[0, 1, 1, 2]]).copy()

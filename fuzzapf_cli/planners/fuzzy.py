@@ -51,10 +51,18 @@ class FuzzyPlanner(ImprovedPlanner):
         `fuzzapf run` simulates, never imports numba."""
         h = reference_direction(w, self.cfg.theta_reference)
         d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
-        eta, k_v = np.zeros_like(d), np.zeros_like(d)
         near = active & (rho < w.rho0)
         many = w.x.ndim > 1
-        if near.any():
-            eta[near] = self.eta_ctl.evaluate(d[near], theta[near], compiled=many)
-        k_v[active] = self.k_v_ctl.evaluate(dv[active], theta[active], compiled=many)
-        return eta, k_v
+        return (self._where(self.eta_ctl, near, d, theta, many),
+                self._where(self.k_v_ctl, active, dv, theta, many))
+
+    @staticmethod
+    def _where(ctl, mask, x1, x2, many):  # type: ignore[no-untyped-def]
+        """The controller's output where `mask`, 0 elsewhere (everywhere: one call, no
+        gather)."""
+        if mask.all():
+            return np.asarray(ctl.evaluate(x1, x2, compiled=many), dtype=np.float64)
+        out = np.zeros_like(x1)
+        if mask.any():
+            out[mask] = ctl.evaluate(x1[mask], x2[mask], compiled=many)
+        return out
