@@ -61,6 +61,8 @@ def _left(v: FloatArray) -> FloatArray:
 
 #: directions the guard tries around the wanted one when that one is refused (every 2.5°)
 RING = 144
+#: how many of them (nearest first) the guard sweeps before the rest
+GUARD_BATCH = 24
 
 
 def safe_direction(want: FloatArray, rho: FloatArray, n_hat: FloatArray, rho0: FloatArray,
@@ -92,15 +94,19 @@ def safe_direction(want: FloatArray, rho: FloatArray, n_hat: FloatArray, rho0: F
     keep = rho if floor is None else np.minimum(rho, floor)
     tol = 1e-9 * (1.0 + float(np.abs(rho[np.isfinite(rho)]).max(initial=0.0)) + step)
     # the wanted direction alone first: the guard passes it on most steps
-    gap = sweep(dirs[:1] * step)
-    if _passes(gap, near, keep, tol)[0]:
+    if _passes(sweep(dirs[:1] * step), near, keep, tol)[0]:
         return dirs[0]
-    gap = sweep(dirs * step)
-    good = np.flatnonzero(_passes(gap, near, keep, tol))
-    if not good.size:
-        return None
-    cos = dirs[good] @ u
-    return dirs[good[int(np.argmax(cos))]]
+    # then the others, nearest first, a batch at a time (a sweep's cost is mostly per
+    # call): the first batch with a safe direction holds the nearest one, and the stable
+    # sort keeps the earlier of equally near ones, as one pass over all of them would
+    cos = dirs @ u
+    order = np.argsort(-cos, kind="stable")
+    order = order[order != 0]
+    for idx in (order[:GUARD_BATCH], order[GUARD_BATCH:]):
+        good = idx[_passes(sweep(dirs[idx] * step), near, keep, tol)] if idx.size else idx
+        if good.size:
+            return dirs[good[int(np.argmax(cos[good]))]]
+    return None
 
 
 def _passes(gap: FloatArray, near: FloatArray, keep: FloatArray, tol: float) -> FloatArray:
