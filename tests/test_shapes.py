@@ -385,3 +385,23 @@ def test_mixed_take_keeps_episode_parameters_aligned(index) -> None:
     assert np.array_equal(part.first_contact(rel[:, cols], disp[:, cols], r),
                           full.first_contact(rel, disp, r)[:, cols])
     assert np.array_equal(part.reach(), full.reach()[..., cols])
+
+
+@pytest.mark.parametrize("block", [7, 100, 10**9])
+def test_polygon_batches_in_blocks_give_the_same_bits(monkeypatch, block) -> None:
+    """A large batch of positions (a record's rows) goes through `closest` in blocks of
+    rows: ρ, ∂ρ/∂X, the bearing and the inside flags are bit for bit the plain reference's,
+    however the rows are cut (inside points among them)."""
+    monkeypatch.setattr(gp, "BLOCK", block)
+    rng = np.random.default_rng(11)
+    rel = rng.uniform(-4, 9, (300, 4, 2))
+    rel[::7] = np.round(rel[::7])  # on vertices and edges too
+    shape = gp.Polygon(A, B, CLOSED, SHAPES)
+    rho, part = shape.clearance(rel, 0.1)
+    _, want, point, inside = _reference(rel, A, B, np.array(CLOSED))
+    assert inside.any()
+    assert _bits(rho) == _bits(want - 0.1)
+    n_hat = (rel - point) / np.maximum(np.abs(want), np.finfo(float).tiny)[..., None]
+    n_hat = np.where(inside[..., None], -n_hat, n_hat)
+    assert _bits(np.ascontiguousarray(shape.gradient(rel, part))) == _bits(n_hat)
+    assert _bits(np.ascontiguousarray(shape.bearing(rel))) == _bits(point - rel)

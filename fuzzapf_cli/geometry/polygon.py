@@ -66,10 +66,20 @@ def _cross(p: FloatArray, q: FloatArray) -> FloatArray:
     return p[..., 0] * q[..., 1] - p[..., 1] * q[..., 0]
 
 
+def _front(x: NDArray[Any]) -> NDArray[Any]:
+    """The last axis moved to the front (a view; np.moveaxis, without its checks)."""
+    return x.transpose((x.ndim - 1, *range(x.ndim - 1)))
+
+
+def _back(x: NDArray[Any]) -> NDArray[Any]:
+    """The first axis moved to the end (a view)."""
+    return x.transpose((*range(1, x.ndim), 0))
+
+
 def _planes(p: FloatArray, ed: Edges) -> FloatArray:
     """Points (..., 2) as planes (2, ..., 1) (a view, one more axis for the edges), with as
     many axes as `ed`'s planes broadcast against (see `Edges.like`)."""
-    out = np.moveaxis(p, -1, 0)[..., None]
+    out = _front(p)[..., None]
     extra = ed.a.ndim - out.ndim
     return out.reshape((2,) + (1,) * extra + out.shape[1:]) if extra > 0 else out
 
@@ -83,8 +93,8 @@ class Edges:
     points and the last end point), `by` for the even-odd test, `closed`, and per outline a
     bound `inner` on how far inside a point can be from the edges."""
 
-    __slots__ = ("a", "by", "ce", "closed", "e", "ee", "inner", "lead", "n", "rows", "spread",
-                 "v")
+    __slots__ = ("a", "back", "by", "ce", "closed", "e", "ee", "inner", "lead", "n", "rows",
+                 "spread", "v")
 
     def like(self, p: FloatArray, *planes: FloatArray) -> tuple[FloatArray, ...]:
         """`planes` (each (2, ..., E')) with as many axes as points `p` (2, ..., 1) from
@@ -117,6 +127,7 @@ class Edges:
         point = np.repeat(np.arange(count, dtype=np.intp) * 2, width).reshape(a.shape[:-1])
         self.spread = np.stack([point, point + 1])
         self.rows = _row_starts(self.lead, width)
+        self.back = (*range(1, len(self.lead) + 1), 0)  # (2, ..., k) to (..., k, 2)
         # A point inside an outline (even-odd) at distance d from its edges is the centre of
         # a disc of radius d inside it, so 2d <= the bounding box's smaller side; the margin
         # covers the even-odd test's rounding (relative to the coordinates).
@@ -153,16 +164,20 @@ def _argmin(values: FloatArray) -> NDArray[np.intp]:
 class Nearest:
     """What `closest` found: `dist` (..., k) to the nearest boundary point, `off` = rel −
     that point (..., k, 2), `inside` (..., k) or None when no point can be inside;
-    `point()` the nearest point itself."""
+    `point()` the nearest point itself (gathered when asked, or given)."""
 
-    __slots__ = ("_flat", "_q", "dist", "inside", "off")
+    __slots__ = ("_flat", "_point", "_q", "dist", "inside", "off")
 
     def __init__(self, dist: FloatArray, off: FloatArray, inside: BoolArray | None,
-                 q: FloatArray, flat: NDArray[np.intp]) -> None:
+                 q: FloatArray | None, flat: NDArray[np.intp] | None,
+                 point: FloatArray | None = None) -> None:
         self.dist, self.off, self.inside, self._q, self._flat = dist, off, inside, q, flat
+        self._point = point
 
     def point(self) -> FloatArray:
-        return np.moveaxis(self._q.reshape(2, -1)[:, self._flat], 0, -1)
+        if self._point is None:
+            self._point = _back(self._q.reshape(2, -1).take(self._flat, axis=1))  # type: ignore[union-attr]
+        return self._point
 
     def signed(self) -> FloatArray:
         """ρ before the robot's radius: the distance, negative inside."""
@@ -170,37 +185,67 @@ class Nearest:
                                                               self.dist)
 
 
+#: edge entries (points × edges) per block of a large batch: its temporaries stay in cache
+#: (2,000 robot positions × 80 edges: about 3× faster than in one pass, measured)
+BLOCK = 20_000
+
+
 def closest(rel: FloatArray, ed: Edges) -> Nearest:
     """The nearest boundary point of each outline to rel (..., k, 2): every edge of every
     obstacle in one batch (the projection t = (p − a)·e/|e|² clamped to [0, 1], the point
     a + t·e, d = p − it), the nearest (smallest |d|², the first of equal ones) picked by
     flat index, and the even-odd inside test only where a point can be inside
-    (`Edges.inner`, exact)."""
+    (`Edges.inner`, exact). A large batch of points over leading axes of their own goes
+    in blocks of rows (the same numbers)."""
     if rel.shape[:-1] == ed.lead:  # one point per outline: a gather beats a broadcast
-        p = rel.reshape(-1)[ed.spread]  # (2, ..., k, E)
-        flat_rows = ed.rows
-        a, e = ed.a, ed.e
-    else:
-        p = _planes(rel, ed)
-        flat_rows = None
-        a, e = ed.like(p, ed.a, ed.e)
+        p = rel.take(ed.spread)  # (2, ..., k, E)
+        return _closest(rel, p, ed.a, ed.e, ed, ed.rows)
+    rows = rel.shape[0] if rel.ndim - 1 > len(ed.lead) or ed.lead[:1] == (1,) else 1
+    size = rel.size // 2 * ed.a.shape[-1]
+    if rows < 2 or size <= 2 * BLOCK:
+        return _closest_planes(rel, ed)
+    step = max(1, BLOCK * rows // size)
+    parts = [_closest_planes(rel[i:i + step], ed) for i in range(0, rows, step)]
+    ins = None
+    if any(part.inside is not None for part in parts):
+        ins = np.concatenate([np.zeros(part.dist.shape, dtype=bool) if part.inside is None
+                              else part.inside for part in parts])
+    return Nearest(np.concatenate([part.dist for part in parts]),
+                   np.concatenate([part.off for part in parts]), ins, None, None,
+                   np.concatenate([part.point() for part in parts]))
+
+
+def _closest_planes(rel: FloatArray, ed: Edges) -> Nearest:
+    p = np.ascontiguousarray(_front(rel))[..., None]  # (2, ..., k, 1), contiguous
+    extra = ed.a.ndim - p.ndim
+    if extra > 0:
+        p = p.reshape((2,) + (1,) * extra + p.shape[1:])
+    a, e = ed.like(p, ed.a, ed.e)
+    return _closest(rel, p, a, e, ed, None)
+
+
+def _closest(rel: FloatArray, p: FloatArray, a: FloatArray, e: FloatArray, ed: Edges,
+             rows: NDArray[np.intp] | None) -> Nearest:
+    """`closest` for points p in planes against edges a, e broadcast with them; `rows` the
+    flat index of each row's first edge when p has the edges' shape."""
     w = p - a
     w *= e
     t = w[0] + w[1]
     t /= ed.ee
     _clip(t, 0.0, 1.0, out=t)
-    q = np.multiply(t, e, out=w if w.shape[1:] == t.shape else None)
+    q = np.multiply(t, e, out=w)
     q += a
     d = p - q
     sq = d * d
     d2 = sq[0] + sq[1]
-    if flat_rows is None:
+    if rows is None:
         flat = _argmin(d2)
     else:
         flat = d2.argmin(axis=-1)
-        flat += flat_rows
-    dist = np.sqrt(d2.reshape(-1)[flat])
-    off = np.moveaxis(d.reshape(2, -1)[:, flat], 0, -1)
+        flat += rows
+    dist = np.sqrt(d2.take(flat))
+    off = d.reshape(2, -1).take(flat, axis=1).transpose(ed.back if rows is not None
+                                                       else (*range(1, flat.ndim + 1), 0))
     ins = None
     maybe = dist <= ed.inner
     if np.count_nonzero(maybe):
