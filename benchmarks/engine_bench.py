@@ -10,6 +10,7 @@ beside discs: a polygon of 8 vertices costs no more than 2 discs, a 384 × 384 m
 than 10 discs, and loading (distance field of) a 2000 × 2000 map takes at most 1 s.
 
     python benchmarks/engine_bench.py [--steps 2000] [--base REF [--rounds 3]] [--shapes-only]
+                                      [--shape-repeats 3]
     python benchmarks/engine_bench.py --only baselines
 
 `--base REF` also measures the package as it is at git revision REF (extracted with
@@ -244,6 +245,8 @@ def main() -> None:
                     help="with --base: alternations of base and now per figure (best of each)")
     ap.add_argument("--shapes-only", action="store_true",
                     help="only the walls/polygons/maps section")
+    ap.add_argument("--shape-repeats", type=int, default=3, metavar="N",
+                    help="best of N for the shapes section (more on a busy machine)")
     ap.add_argument("--only", choices=["baselines"],
                     help="measure only this part (the baseline planners)")
     args = ap.parse_args()
@@ -257,7 +260,7 @@ def main() -> None:
         table = Table(now, base, args.rounds)
         if not args.shapes_only:
             report(table, steps)
-        shapes_report(now, steps, base)
+        shapes_report(now, steps, base, args.shape_repeats)
         if not args.shapes_only:
             robots_report(now, steps)
             baselines_report(now, steps)
@@ -394,10 +397,33 @@ def map_load_seconds(pkg: SimpleNamespace, size: int = 2000) -> float:
     return best
 
 
-def shapes_report(pkg: SimpleNamespace, steps: int, base: SimpleNamespace | None = None) -> None:
+def shape_geometry_us(pkg: SimpleNamespace, repeats: int) -> tuple[float, float]:
+    """CPU µs per call of ρ and ∂ρ/∂X (`clearance` then `gradient`, one robot, each call at
+    a new position so nothing is remembered) for the 10 octagons and the 20 discs of the
+    shapes scenes, best of `repeats`: the geometry's part of their steps."""
+    out = []
+    for scn in (polygon_scene(pkg, 10, 10), scenario(pkg, 20, 10, True)):
+        shape = pkg.geometry.stack([o.shape() for o in scn.obstacles]).scaled(np.array([1.0]))
+        obs = np.array([o.position for o in scn.obstacles], dtype=float)
+        xs = iter([np.array([[0.3 + 1e-4 * i, 0.1]]) for i in range(5000 * repeats)])
+        radius = np.array([scn.robot.radius])
+
+        def call(shape: Any = shape, obs: np.ndarray = obs, xs: Any = xs,
+                 radius: np.ndarray = radius) -> None:
+            rel = next(xs)[:, None, :] - obs
+            shape.gradient(rel, shape.clearance(rel, radius)[1])
+
+        out.append(min(timeit.repeat(call, number=5000, repeat=repeats,
+                                     timer=time.process_time)) / 5000 * 1e6)
+    return out[0], out[1]
+
+
+def shapes_report(pkg: SimpleNamespace, steps: int, base: SimpleNamespace | None = None,
+                  repeats: int = 3) -> None:
     """Walls, polygons and maps beside discs: steps/s with every body acting at every step;
     with a `base` package that has shapes, its figures too, each scene measured base then
-    now, best of 3 alternating (a busy spell slows both alike)."""
+    now, best of `repeats` alternating (a busy spell slows both alike); and the geometry
+    alone (`shape_geometry_us`)."""
     if not hasattr(pkg.geometry, "Polygon"):
         return
     if base is not None and not hasattr(base.geometry, "Polygon"):
@@ -411,7 +437,7 @@ def shapes_report(pkg: SimpleNamespace, steps: int, base: SimpleNamespace | None
               for name, p in pkgs.items()}
     for planner in ("traditional", "improved", "fuzzy"):
         best = {name: [0.0] * 4 for name in pkgs}
-        for _ in range(3):
+        for _ in range(repeats):
             for name, p in pkgs.items():
                 for n, scn in enumerate(scenes[name]):
                     best[name][n] = max(best[name][n], run_rate(p, scn, planner, 1))
@@ -423,6 +449,11 @@ def shapes_report(pkg: SimpleNamespace, steps: int, base: SimpleNamespace | None
                   f"{d10 / mp:12.2f}")
     print("goals: a polygon costs <= 2 discs (10 oct/20 discs <= 1), a map <= 10 discs "
           "(map/10 discs <= 1)")
+    for name, p in pkgs.items():
+        oct_us, disc_us = shape_geometry_us(p, repeats)
+        which = f" ({name})" if base is not None else ""
+        print(f"rho and its gradient alone, one robot, CPU us per step{which}: "
+              f"10 octagons {oct_us:.1f}, 20 discs {disc_us:.1f}")
     print(f"map loading (2000 x 2000 PGM, read + distance field), best of 3: "
           f"{map_load_seconds(pkg):.2f} s (goal <= 1 s)")
 
