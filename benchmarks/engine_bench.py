@@ -397,6 +397,14 @@ def map_load_seconds(pkg: SimpleNamespace, size: int = 2000) -> float:
     return best
 
 
+def cpu_rate(pkg: SimpleNamespace, scn: Any, planner: str) -> float:
+    """Steps/s of one `simulate` in this process's CPU time: on a machine shared with other
+    work, wall time counts their turns too (the shapes section's ratios, in one run)."""
+    t0 = time.process_time()
+    run = pkg.engine.simulate(scn, planner)
+    return run.metrics.steps / (time.process_time() - t0)
+
+
 def shape_geometry_us(pkg: SimpleNamespace, repeats: int) -> tuple[float, float]:
     """CPU µs per call of ρ and ∂ρ/∂X (`clearance` then `gradient`, one robot, each call at
     a new position so nothing is remembered) for the 10 octagons and the 20 discs of the
@@ -422,13 +430,14 @@ def shapes_report(pkg: SimpleNamespace, steps: int, base: SimpleNamespace | None
                   repeats: int = 3) -> None:
     """Walls, polygons and maps beside discs: steps/s with every body acting at every step;
     with a `base` package that has shapes, its figures too, each scene measured base then
-    now, best of `repeats` alternating (a busy spell slows both alike); and the geometry
-    alone (`shape_geometry_us`)."""
+    now, best of `repeats` alternating (a busy spell slows both alike), in CPU time
+    (`cpu_rate`); and the geometry alone (`shape_geometry_us`)."""
     if not hasattr(pkg.geometry, "Polygon"):
         return
     if base is not None and not hasattr(base.geometry, "Polygon"):
         base = None
-    print("shapes, every body inside its influence at every step, steps/s (us/step):")
+    print("shapes, every body inside its influence at every step, steps/s (us/step) in CPU "
+          f"time, best of {repeats}:")
     print(f"{'planner':>12} {'':>4} {'10 discs':>20} {'20 discs':>20} {'10 octagons':>20} "
           f"{'384x384 map':>20}  10 oct/20 discs  map/10 discs (step-time ratios)")
     pkgs = {"now": pkg} if base is None else {"base": base, "now": pkg}
@@ -440,7 +449,7 @@ def shapes_report(pkg: SimpleNamespace, steps: int, base: SimpleNamespace | None
         for _ in range(repeats):
             for name, p in pkgs.items():
                 for n, scn in enumerate(scenes[name]):
-                    best[name][n] = max(best[name][n], run_rate(p, scn, planner, 1))
+                    best[name][n] = max(best[name][n], cpu_rate(p, scn, planner))
         for name in pkgs:
             d10, d20, p10, mp = best[name]
             cells = [f"{r:>10,.0f} ({1e6 / r:6.1f})" for r in (d10, d20, p10, mp)]
