@@ -9,8 +9,7 @@ sweeps run it, are printed beside DWA's). Walls, polygons and maps
 beside discs: a polygon of 8 vertices costs no more than 2 discs, a 384 × 384 map no more
 than 10 discs, and loading (distance field of) a 2000 × 2000 map takes at most 1 s.
 
-    python benchmarks/engine_bench.py [--steps 2000] [--base REF [--rounds 3]] [--shapes-only]
-                                      [--shape-repeats 3]
+    python benchmarks/engine_bench.py [--steps 2000] [--base REF] [--rounds 3] [--shapes-only]
     python benchmarks/engine_bench.py --only baselines
 
 `--base REF` also measures the package as it is at git revision REF (extracted with
@@ -242,11 +241,10 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--base", metavar="REF", help="also measure the package at git REF")
     ap.add_argument("--rounds", type=int, default=3,
-                    help="with --base: alternations of base and now per figure (best of each)")
+                    help="with --base: alternations of base and now per figure (best of each);"
+                    " the shapes section: best of this many, with or without --base")
     ap.add_argument("--shapes-only", action="store_true",
                     help="only the walls/polygons/maps section")
-    ap.add_argument("--shape-repeats", type=int, default=3, metavar="N",
-                    help="best of N for the shapes section (more on a busy machine)")
     ap.add_argument("--only", choices=["baselines"],
                     help="measure only this part (the baseline planners)")
     args = ap.parse_args()
@@ -260,7 +258,7 @@ def main() -> None:
         table = Table(now, base, args.rounds)
         if not args.shapes_only:
             report(table, steps)
-        shapes_report(now, steps, base, args.shape_repeats)
+        shapes_report(now, steps, base, args.rounds)
         if not args.shapes_only:
             robots_report(now, steps)
             baselines_report(now, steps)

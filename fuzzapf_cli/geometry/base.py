@@ -191,8 +191,9 @@ class Mixed(Shape):
     def swept_gap(self, rel, disp, inflate=0.0, ends=None):  # type: ignore[no-untyped-def]
         out_gap, out_frac = np.empty(rel.shape[:-1]), np.empty(rel.shape[:-1])
         for shape, idx in self.groups:
-            mine = None if ends is None else (ends[0][..., idx], ends[1][..., idx])
-            gap, frac = shape.swept_gap(rel[..., idx, :], disp[..., idx, :], inflate, mine)
+            # the ends only when the caller gave them
+            mine = {} if ends is None else {"ends": (ends[0][..., idx], ends[1][..., idx])}
+            gap, frac = shape.swept_gap(rel[..., idx, :], disp[..., idx, :], inflate, **mine)
             out_gap[..., idx], out_frac[..., idx] = gap, frac
         return out_gap, out_frac
 
