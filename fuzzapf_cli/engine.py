@@ -321,6 +321,9 @@ class Episodes:
     # one live episode: (v_goal, shape, rho0, robot radius) without the episode axis
     one: tuple[FloatArray, geometry.Shape, FloatArray, float] | None = None
     motion: Motion | None = None  # the robot's limits as planners get them
+    # whether a record will ask the planner for these steps again (`World.recorded`):
+    # False in `lockstep_metrics`, which keeps no record
+    recorded: bool = True
 
     def __post_init__(self) -> None:
         self.first_timeout = int(self.max_steps.min())
@@ -387,11 +390,11 @@ class State:
             v_goal, shape, rho0, robot_radius = eps.one
             self.world = World(self.x[0], self.v[0], self.goal[0], v_goal, self.obs[0],
                                self.obs_vel_seen[0], shape, rho0, robot_radius, eps.drive,
-                               eps.motion)
+                               eps.motion, recorded=eps.recorded)
         else:
             self.world = World(self.x, self.v, self.goal, eps.v_goal_seen, self.obs,
                                self.obs_vel_seen, eps.shape, eps.rho0, eps.robot_radius,
-                               eps.drive, eps.motion)
+                               eps.drive, eps.motion, recorded=eps.recorded)
 
 
 def motion_of(scn: Scenario) -> Motion:
@@ -1157,6 +1160,9 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
     as the buffers fill (`simulate(..., sink=)`, one episode)."""
     bodies: list[geometry.Shape | None] = []
     eps, s = _setup(scenarios, planner.predicts, None if keep_record else bodies)
+    if not keep_record:  # (the planner need keep nothing for a record)
+        eps.recorded = False
+        s.see(eps)
     motions = [_motion(eps, e) for e in range(len(scenarios))] if keep_record else []
     commanded = planner.commands == "velocity"
     n, k = len(scenarios), s.obs.shape[1]

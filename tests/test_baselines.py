@@ -257,6 +257,25 @@ def test_baselines_are_batch_invariant_bit_for_bit(planner):
                 np.testing.assert_array_equal(run.record.channels[name], want, err_msg=name)
 
 
+def test_metrics_only_runs_keep_nothing_for_a_record():
+    """`lockstep_metrics` makes no record (World.recorded False): the baselines keep no
+    decisions for one (a sweep batch would otherwise hold every step of every episode), and
+    the metrics are those of the recorded runs."""
+    from fuzzapf_cli.engine import lockstep_metrics
+
+    cases = {"orca": [_scn(CROSSING), _scn([{"position": [12, 1], "velocity": [-0.2, 0.0]}])],
+             "dwa": [_dd(CROSSING_DD), _dd([{"position": [12, 1], "velocity": [-0.2, 0.0]}])]}
+    for name, scns in cases.items():
+        planner = make_planner(scns[0].planner, name)
+        metrics = lockstep_metrics(scns, planner)
+        kept = planner._memo if name == "orca" else planner._decided  # type: ignore[attr-defined]
+        assert not kept, name
+        for scn, m in zip(scns, metrics, strict=True):
+            want = simulate(scn, planner).metrics
+            assert (m.outcome, m.steps, m.min_clearance) == (want.outcome, want.steps,
+                                                             want.min_clearance), name
+
+
 def test_orca_in_lockstep_gives_each_episode_its_own_walls():
     """RVO2's polygons come from the outlines, which a batch's stacked shapes keep for its
     first episode only: each episode gets its own back from its edges (a wall and a disc,

@@ -69,6 +69,9 @@ class World:
     # A record's world (rows = one episode's steps): that episode's index among the run's
     # scenarios, as `Drive.episodes` gives it for each row of a step's world; None elsewhere.
     episode: int | None = None
+    # A step's world: False when no record will ask for this step again (the engine's
+    # metrics-only runs), so a planner need not keep what it decided for one.
+    recorded: bool = True
 
     def clearance(self) -> tuple[FloatArray, FloatArray]:
         """ρ (..., k), the robot-to-body surface distance, and ∂ρ/∂X (..., k, 2)."""

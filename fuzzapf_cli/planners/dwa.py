@@ -575,7 +575,8 @@ class DwaPlanner(Planner):
             assert d.twist is not None and w.drive is not None
             t = d.twist.reshape(-1, 2)
             w.drive.request_twist(t[:, 0].copy(), t[:, 1].copy())  # type: ignore[attr-defined]
-            self._keep(w, d)
+            if w.recorded:  # (no record will ask for a metrics-only run's steps)
+                self._keep(w, d)
         return d.velocity, d.velocity, d.rho, False
 
     def _keep(self, w: World, d: Decision) -> None:

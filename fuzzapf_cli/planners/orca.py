@@ -405,7 +405,8 @@ class OrcaPlanner(Planner):
     def _step(self, w: World) -> FloatArray:
         """The hot path, in a run (w.drive given; rows = its live episodes, or one episode
         without the row axis): each episode's simulator steps once, and the decisions are
-        kept for the record (`forces` asks for the same states again)."""
+        kept for the record (`forces` asks for the same states again) unless none will be
+        made (`World.recorded`)."""
         drive = w.drive
         if drive is not self._run:
             self._start(drive)
@@ -425,7 +426,8 @@ class OrcaPlanner(Planner):
         vel_bytes = (n, k, obs_vel.tobytes())
         if vel_bytes == self._vel_bytes:
             vel_all = self._vel_lists
-        keys = w.state_keys()
+        recorded = w.recorded
+        keys = w.state_keys() if recorded else []
         episodes, memo = self._episodes, self._memo
         out = []
         for r, e in enumerate(ids):
@@ -447,7 +449,8 @@ class OrcaPlanner(Planner):
             x, goal = xs[r], goals[r]
             pref = _preferred(x[0], x[1], goal[0], goal[1], ep.speed, dt)
             vx, vy = ep.solver.velocity(x, vs[r], pref, pos, vel)
-            memo[e, keys[r]] = (vx, vy, *ep.solver.details())
+            if recorded:
+                memo[e, keys[r]] = (vx, vy, *ep.solver.details())
             out.append((vx, vy))
         return np.array(out[0] if single else out)
 
