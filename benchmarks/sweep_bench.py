@@ -15,7 +15,7 @@ Goals (issue 13): lockstep traditional >= 0.5x the floor, fuzzy >= 0.25x, at 100
 in under 20 s on a 2-core machine.
 
     python benchmarks/sweep_bench.py [--episodes 1000] [--worlds 10000] [--skip-dask]
-        [--reps 3] [--only lockstep|parallel|e2e]
+        [--reps 3] [--only lockstep|parallel|e2e] [--base REF]
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import tempfile
 import textwrap
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -72,10 +73,11 @@ def with_tables(scns: list[Scenario]) -> list[Scenario]:
         "fuzzy": s.planner.fuzzy.model_copy(update={"evaluation": "table"})})}) for s in scns]
 
 
-def lockstep(planner: str, scns: list[Scenario]) -> float:
-    """Episode-steps/s of `engine.lockstep_metrics`, as sweeps call it."""
+def lockstep(planner: str, scns: list[Scenario], eng: Any = engine) -> float:
+    """Episode-steps/s of `engine.lockstep_metrics` (of `eng`: this package's engine or a
+    base revision's), as sweeps call it."""
     t0 = time.perf_counter()
-    runs = engine.lockstep_metrics(scns, planner)
+    runs = eng.lockstep_metrics(scns, planner)
     wall = time.perf_counter() - t0
     return sum(m.steps for m in runs) / wall
 
@@ -186,6 +188,35 @@ def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
               f"{rate / one:.2f}x one local worker, {wall:.1f} s")
 
 
+def lockstep_against(ref: str, tmp: str, episodes: int, steps: int, k: int) -> None:
+    """The lockstep figures of this package and of the package at git `ref`, each world set
+    run by both alternately, twice, best of each, against the floor (best of the run)."""
+    from engine_bench import base_package  # the same directory
+
+    pkg = base_package(ref, tmp)
+    worlds = {"all acting": [acting(k, steps, i) for i in range(episodes)],
+              "typical clutter": clutter(episodes)}
+    fl = floor(episodes, k, steps)
+    rows = []
+    for label, scns in worlds.items():
+        old = [pkg.scenario.Scenario.model_validate(s.model_dump()) for s in scns]
+        for planner in ("traditional", "fuzzy"):
+            lockstep(planner, scns[:50])
+            lockstep(planner, old[:50], pkg.engine)
+            b = n = 0.0
+            for _ in range(2):
+                b = max(b, lockstep(planner, old, pkg.engine))
+                n = max(n, lockstep(planner, scns))
+                fl = max(fl, floor(episodes, k, steps))
+            rows.append((planner, label, b, n))
+    print(f"batched floor ({episodes} episodes x {k} obstacles), best of the run: {fl:,.0f} "
+          "episode-steps/s")
+    for planner, label, b, n in rows:
+        print(f"lockstep {planner}, {label}: {ref} {b / fl:.2f}x -> now {n / fl:.2f}x the "
+              f"floor ({b:,.0f} -> {n:,.0f} episode-steps/s; goal >= "
+              f"{0.5 if planner == 'traditional' else 0.25}x)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=1000, help="lockstep episodes")
@@ -195,11 +226,16 @@ def main() -> None:
     ap.add_argument("--worlds", type=int, default=10_000, help="end-to-end worlds")
     ap.add_argument("--skip-dask", action="store_true")
     ap.add_argument("--only", choices=("lockstep", "parallel", "e2e"), default=None)
+    ap.add_argument("--base", metavar="REF", help="lockstep figures also for the package at "
+                    "git REF (engine_bench.py's copy), measured alternately: base -> now")
     a = ap.parse_args()
     k = 10
     print(f"load average at start: {os.getloadavg()[0]:.2f} ({os.cpu_count()} cores)")
 
-    if a.only in (None, "lockstep"):
+    if a.only in (None, "lockstep") and a.base:
+        with tempfile.TemporaryDirectory() as tmp:
+            lockstep_against(a.base, tmp, a.episodes, a.steps, k)
+    elif a.only in (None, "lockstep"):
         base = floor(a.episodes, k, a.steps)
         print(f"batched floor ({a.episodes} episodes x {k} obstacles): {base:,.0f} "
               "episode-steps/s")

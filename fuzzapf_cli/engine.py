@@ -66,6 +66,28 @@ def _lanes(a: FloatArray) -> FloatArray:
     return np.asfortranarray(a) if len(a) > 1 else np.ascontiguousarray(a)
 
 
+def _nonzero(flags: NDArray[np.bool_]) -> tuple[IntArray, IntArray]:
+    """The (row, column) pairs where an (E, k) mask is set, in any order (in the order of
+    memory: for the layout of `_lanes`, one pass over it instead of numpy's row-major walk)."""
+    if not flags.flags.f_contiguous:
+        return np.nonzero(flags)
+    cols, rows = np.divmod(np.flatnonzero(flags.ravel(order="K")), flags.shape[0])
+    return rows, cols
+
+
+def _pairs(a: FloatArray, rows: IntArray, cols: IntArray) -> FloatArray:
+    """a[rows, cols] (P, 2) of an (E, k, 2) array: for the layout of `_lanes`, two 1-D takes
+    from its memory instead of a 2-D fancy index (the same numbers)."""
+    if not a.flags.f_contiguous:
+        return a[rows, cols]
+    e, k = a.shape[:2]
+    flat, at = a.ravel(order="K"), rows + e * cols
+    out = np.empty((2, len(at)))
+    np.take(flat, at, out=out[0])
+    np.take(flat, at + e * k, out=out[1])
+    return out.T
+
+
 def _keep(a: FloatArray, keep: NDArray[np.bool_]) -> FloatArray:
     """a[keep] along the episode axis, in the layout of `_lanes`."""
     if a.ndim < 2:
@@ -456,11 +478,11 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
     max_steps = np.fromiter((s.sim.max_steps for s in scenarios), dtype=np.int64, count=n)
     obstacles = [o for s in scenarios for o in s.obstacles]
 
-    def per_obstacle(field: str) -> FloatArray:  # (n, k, 2) of a 2-vector field
-        return np.fromiter(chain.from_iterable(map(attrgetter(field), obstacles)),
-                           dtype=float, count=2 * n * k).reshape(n, k, 2)
-
-    base_vel, a_obs = per_obstacle("velocity"), per_obstacle("acceleration")
+    # every obstacle's position, velocity and acceleration in one pass, (n, k, 3, 2)
+    vectors = np.fromiter(chain.from_iterable(chain.from_iterable(map(
+        attrgetter("position", "velocity", "acceleration"), obstacles))), dtype=float,
+        count=6 * n * k).reshape(n, k, 3, 2)
+    base_vel, a_obs = vectors[:, :, 1], vectors[:, :, 2]
     schedule = _Schedule(scenarios, obstacles)
     to_goal = goal - start
     drive = MODELS[first.robot.kinematics.model](DriveInputs(
@@ -492,7 +514,7 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
     # phase 3 can leave obstacles that do not move where they are
     state = State(0, *map(_lanes, (
         start * m[:, None], v, goal * m[:, None],
-        per_obstacle("position") * m[:, None, None] + 0.0, base_vel * m[:, None, None],
+        vectors[:, :, 0] * m[:, None, None] + 0.0, base_vel * m[:, None, None],
         base_vel * m[:, None, None] * dt)))
     state.still = accel_ is None and not base_vel.any()
     state.obs_vel_seen = (state.obs_vel.copy(order="K") if eps.accel is not None
@@ -1202,7 +1224,8 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
         total, ref, rho, acted = forces(planner, eps, s)
         f_mag = _norms(total)
         near = tally.row(rho, f_mag) if tally is not None else None
-        rmin = (float(near.min()) if near is not None else float(rho.min())) if k else math.inf
+        # (the ufunc's reduce itself: ndarray.min adds a Python-level wrapper per step)
+        rmin = float(np.minimum.reduce(rho if near is None else near, axis=None)) if k else math.inf
         step = s.step
         # phase 5: only the detectors that can fire at this step; forces that do not act
         # leave F_total = F_ref, which cannot be below a fraction of itself (docs/model.md)
@@ -1355,8 +1378,8 @@ class _Tally:
             self.pending = (rows, np.empty(0, dtype=np.int64), self.xs[rows],
                             s.obs[rows] / self.m[rows, None, None])
             return
-        rows, cols = np.nonzero(cand)
-        self.pending = (rows, cols, self.xs[rows], s.obs[rows, cols] / self.m[rows, None])
+        rows, cols = _nonzero(cand)
+        self.pending = (rows, cols, self.xs[rows], _pairs(s.obs, rows, cols) / self.m[rows, None])
 
     def moved(self, eps: Episodes, s: State) -> None:
         """After phase 3: the robot's step from the last row to this one — path, heading
@@ -1391,7 +1414,7 @@ class _Tally:
             low = gap.reshape(len(rows), -1).min(axis=-1)
             self.clear[rows] = np.minimum(self.clear[rows], low)
             return
-        o1 = s.obs[rows, cols] / self.m[rows, None]
+        o1 = _pairs(s.obs, rows, cols) / self.m[rows, None]
         rel = x0 - o0
         disp = (xs[rows] - x0) - (o1 - o0)
         bodies = self.bodies.take(self.episode[rows] * self.k + cols)
@@ -1435,7 +1458,8 @@ def _norms(a: FloatArray) -> FloatArray | float:
     alone and in lockstep (Python's math.hypot differs from it in the last bit about once in
     200 calls). numpy broadcasts the float like the (1,) array it stands for."""
     if a.ndim == 1:
-        return float(np.hypot(a[0], a[1]))
+        x, y = a.tolist()  # (the ufunc on two Python floats costs less than on its items)
+        return float(np.hypot(x, y))
     return np.hypot(a[:, 0], a[:, 1])
 
 
@@ -1448,7 +1472,7 @@ def _stalls(f_mag: FloatArray | float, ref: FloatArray) -> bool:
         rx, ry = ref.tolist()
         if f_mag > STALL_FORCE * (abs(rx) + abs(ry)) * (1.0 + 1e-9):
             return False
-        return bool(f_mag <= STALL_FORCE * _norms(ref))
+        return bool(f_mag <= STALL_FORCE * float(np.hypot(rx, ry)))
     return bool((f_mag <= STALL_FORCE * _norms(ref)).any())
 
 
