@@ -56,7 +56,7 @@ def _lanes(a: FloatArray) -> FloatArray:
     The lockstep phases reduce over the obstacle axis (the resultant's sum, each episode's
     nearest obstacle) and work on (E, k, 2) arrays: with the episodes contiguous those are
     long vectorized loops, where row-major (E, k, 2) makes numpy loop over rows of 2 or k
-    numbers (a 1,000 × 10 sum over k: ~140 µs against ~5; docs/model.md "Engine in sweeps").
+    numbers (docs/model.md, "Engine in sweeps").
     Only the memory order changes: every elementwise result is the same, and a sum over
     the obstacles runs in obstacle order either way, as it does for one episode's (k, 2)
     rows. One episode stays row-major, the layout `simulate` evaluates (there a sum over
@@ -454,8 +454,8 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
     episode).
 
     The scenarios are read in one pass (a row of numbers per episode, a column per field,
-    and the obstacles' fields over all E·k obstacles at once), so the set-up costs a few
-    microseconds per episode: in a sweep an episode lasts a few dozen steps."""
+    and the obstacles' fields over all E·k obstacles at once): in a sweep an episode lasts a
+    few dozen steps, so its set-up counts (docs/model.md, "Engine in sweeps")."""
     first = scenarios[0]
     dt, k = first.sim.dt, len(first.obstacles)
     key = lockstep_key(first)
@@ -939,7 +939,7 @@ class _Stream:
         self.scn, self.planner, self.sink, self.chunk = scn, planner, sink, max(1, chunk)
         self.motion: Motion | None = None
         self.metrics = MetricsAccumulator(
-            geometry.stack([o.shape() for o in scn.obstacles]), scn.robot.radius)
+            _bodies(scn), scn.robot.radius)
         self.first_bad: tuple[int, float] | None = None  # first non-finite F_total handed on
         self.buf: _Buffers | None = None
         self.sunk = self.counted = 0  # steps the sink and the metrics have had
@@ -1224,7 +1224,6 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
         total, ref, rho, acted = forces(planner, eps, s)
         f_mag = _norms(total)
         near = tally.row(rho, f_mag) if tally is not None else None
-        # (the ufunc's reduce itself: ndarray.min adds a Python-level wrapper per step)
         rmin = float(np.minimum.reduce(rho if near is None else near, axis=None)) if k else math.inf
         step = s.step
         # phase 5: only the detectors that can fire at this step; forces that do not act
@@ -1458,14 +1457,14 @@ def _norms(a: FloatArray) -> FloatArray | float:
     alone and in lockstep (Python's math.hypot differs from it in the last bit about once in
     200 calls). numpy broadcasts the float like the (1,) array it stands for."""
     if a.ndim == 1:
-        x, y = a.tolist()  # (the ufunc on two Python floats costs less than on its items)
+        x, y = a.tolist()  # the same hypot, on Python floats rather than numpy scalars
         return float(np.hypot(x, y))
     return np.hypot(a[:, 0], a[:, 1])
 
 
 def _stalls(f_mag: FloatArray | float, ref: FloatArray) -> bool:
     """Whether the forces cancel in some episode: |F_total| ≤ STALL_FORCE·|F_ref|. One
-    episode's |F_ref| (numpy's hypot, which costs a microsecond on two numbers) only when
+    episode's |F_ref| (numpy's hypot, costly on two numbers) only when
     |F_ref| ≤ |x| + |y| does not already rule it out (with a margin far above the rounding
     of either side), which it does unless the forces nearly cancel."""
     if isinstance(f_mag, float):
@@ -1503,14 +1502,21 @@ def _finish(scn: Scenario, planner: Planner, buf: _Buffers, e: int, last: int,
     record = _record_rows(scn, planner, buf, e, 0, last + 1, goal_moves, breakdown, motion)
     outcome, reason, reached_at = ending
     metrics = compute_metrics(record, outcome, reason, scn.sim.dt,
-                              geometry.stack([o.shape() for o in scn.obstacles]),
+                              _bodies(scn),
                               scn.robot.radius, reached_at)
     _check_metrics(metrics)
     return Run(scn, planner.name, record, metrics)
 
 
+def _bodies(scn: Scenario) -> geometry.Shape:
+    """The obstacles' bodies of one scenario as one shape (scenario units): each obstacle's
+    `shape()` stacked (`scenario.episode_bodies`, which reads discs' radii at once)."""
+    return episode_bodies([scn.obstacles])[0]
+
+
 def _check_metrics(metrics: Metrics) -> None:
-    for name, value in metrics.to_dict().items():
+    for f in fields(Metrics):  # (to_dict's asdict would deep-copy)
+        name, value = f.name, getattr(metrics, f.name)
         if isinstance(value, float) and not math.isfinite(value):
             raise SimulationError(f"the metric {name} overflows double precision ({value}); the "
                                   "scenario's lengths or speeds are too large, use smaller values")
@@ -1543,7 +1549,7 @@ def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: 
         lo, hi = max(start, first), min(stop, end)
         if hit.size and hi > lo:
             obs_vel[lo - first:hi - first] = vel[hit[0]]
-    shape = geometry.stack([o.shape() for o in scn.obstacles]).scaled(np.array([m]))
+    shape = _bodies(scn).scaled(np.array([m]))
     rho0 = np.array([o.influence for o in scn.obstacles], dtype=float) * m
     # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded
     # state: recompute it for all steps in one vectorized call instead of inside the loop.
@@ -1607,7 +1613,7 @@ def world_at(scn: Scenario, rec: Record, index: int, *, robot: FloatArray | None
     def at(a: FloatArray) -> FloatArray:
         return np.broadcast_to(a * m, (*rows, 2)).copy()
 
-    shape = geometry.stack([o.shape() for o in scn.obstacles]).scaled(np.array([m]))
+    shape = _bodies(scn).scaled(np.array([m]))
     obs_vel, v_goal = seen_velocities(scn, rec.obstacle_vel[index].reshape(k, 2) * m,
                                       rec.goal_vel[index] * m, m, predicts)
     return World(x * m, at(rec.robot_vel[index]), at(rec.goal[index]), at(v_goal / m),
