@@ -249,10 +249,13 @@ def episode_bodies(episodes: Sequence[Sequence[Obstacle]], every: bool = False
 
     The same shapes as `geometry.stack` of each obstacle's `shape()`; discs (a `radius` is set
     exactly for discs: `_one_body`) come straight from one array of their radii, without a
-    shape object per obstacle first (a sweep's set-up, docs/model.md "Engine in sweeps")."""
+    shape object per obstacle first (a sweep's set-up, docs/model.md "Engine in sweeps"),
+    unless a subclass of `Obstacle` gives its own `shape()`."""
     n = len(episodes)
-    radii = [o.radius for obs in episodes for o in obs]
-    if None not in radii:
+    flat = [o for obs in episodes for o in obs]
+    radii = [o.radius for o in flat]
+    # (an obstacle class of its own may keep a radius beside its own body: `shape()` it)
+    if None not in radii and all(t.shape is Obstacle.shape for t in {type(o) for o in flat}):
         r = np.array(radii, dtype=np.float64)
         # several episodes: the episode axis fastest in memory, the engine's lockstep layout
         return (geometry.Disc(r if n == 1 else np.asfortranarray(r.reshape(n, len(r) // n))),
