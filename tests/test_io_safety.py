@@ -222,10 +222,12 @@ def _fuzzapf(*args: str, cwd: Path) -> Iterator[subprocess.Popen[str]]:
         proc.communicate()
 
 
-def _wait_for(cond: Callable[[], bool], proc: subprocess.Popen[str], limit: float = 90) -> None:
+def _wait_for(cond: Callable[[], bool], proc: subprocess.Popen[str] | None,
+              limit: float = 90) -> None:
     end = time.monotonic() + limit
     while not cond():
-        assert proc.poll() is None, "the command ended before it could be interrupted"
+        assert proc is None or proc.poll() is None, \
+            "the command ended before it could be interrupted"
         assert time.monotonic() < end, "timed out waiting"
         time.sleep(0.01)
 
@@ -307,14 +309,20 @@ def test_keep_partial_must_not_be_the_log(cli: Callable, tmp_path: Path) -> None
 
 @needs_proc
 def test_sigterm_during_the_log_write_leaves_no_temporary_file(tmp_path: Path) -> None:
+    """SIGTERM once the temporary log exists. On a loaded machine the write can finish
+    before the signal lands (exit 0, nothing to test): then again with a longer run."""
     scn = tmp_path / "long.yaml"
-    scn.write_text(LONG.format(steps=40_000))
     out = tmp_path / "long.mcap"
-    out.write_bytes(PREVIOUS)
-    with _fuzzapf("run", str(scn), "-o", str(out), cwd=tmp_path) as proc:
-        _wait_for(lambda: bool(_leftovers(tmp_path)), proc)  # the temporary log exists
-        proc.send_signal(signal.SIGTERM)
-        _, stderr = proc.communicate(timeout=60)
+    for steps in (40_000, 80_000, 160_000):
+        scn.write_text(LONG.format(steps=steps))
+        out.write_bytes(PREVIOUS)
+        with _fuzzapf("run", str(scn), "-o", str(out), cwd=tmp_path) as proc:
+            # the temporary log exists (or the run is over already)
+            _wait_for(lambda: bool(_leftovers(tmp_path)) or proc.poll() is not None, None)
+            proc.send_signal(signal.SIGTERM)
+            _, stderr = proc.communicate(timeout=60)
+        if proc.returncode != 0:
+            break
     assert proc.returncode == 143, stderr
     assert stderr.strip() == f"interrupted at writing the log {out} (SIGTERM)"
     assert out.read_bytes() == PREVIOUS
