@@ -143,34 +143,23 @@ def machine_scaling(n: int = 3_000_000, reps: int = 3) -> float:
 
 
 def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
-    """1 worker, 2 workers and a started 2-worker Dask LocalCluster, interleaved, best of
-    `reps` each, after a warm-up run (first calls: imports, controllers)."""
+    """1 worker against 2, interleaved, best of `reps` each, after a warm-up run (first
+    calls: imports, controllers); then a started 2-worker Dask LocalCluster, best of `reps`,
+    against that one-worker figure. The cluster is not alive during the local runs: its
+    scheduler runs in this process, and the one-worker sweep runs in this process too, so
+    sharing it with the scheduler's thread slowed it by up to 2x (and inflated every ratio)."""
     sweep_rate(plan, d / "warm.csv", workers=1)
     machine = machine_scaling()
-    cluster = None
-    if dask:
-        from distributed import LocalCluster
-
-        from fuzzapf_cli.sweep.run import ONE_THREAD
-
-        t0 = time.perf_counter()
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                               dashboard_address=None, host="127.0.0.1", env=ONE_THREAD)
-        start = time.perf_counter() - t0
-        sweep_rate(plan, d / "dwarm.csv", workers=2, scheduler=cluster.scheduler_address)
     best: dict[str, tuple[float, float]] = {}
-    try:
-        for _ in range(reps):
-            runs = [("1 worker", {"workers": 1}), ("2 workers", {"workers": 2})]
-            if cluster is not None:
-                runs.append(("dask", {"workers": 2, "scheduler": cluster.scheduler_address}))
-            for label, kw in runs:
-                rate, _, _, cpu = sweep_rate(plan, d / "p.csv", **kw)
-                if rate > best.get(label, (0.0, 0.0))[0]:
-                    best[label] = (rate, cpu)
-    finally:
-        if cluster is not None:
-            cluster.close()
+
+    def measure(label: str, **kw: object) -> None:
+        rate, _, _, cpu = sweep_rate(plan, d / "p.csv", **kw)
+        if rate > best.get(label, (0.0, 0.0))[0]:
+            best[label] = (rate, cpu)
+
+    for _ in range(reps):
+        measure("1 worker", workers=1)
+        measure("2 workers", workers=2)
     one, cpu1 = best["1 worker"]
     two, cpu2 = best["2 workers"]
     print(f"local: 1 worker {one:,.1f} runs/s, 2 workers {two:,.1f} runs/s = {two / one:.2f}x "
@@ -178,14 +167,29 @@ def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
           f"workers) {cpu2:.2f}: parallel overhead {cpu2 / cpu1 - 1:+.0%}")
     print(f"the machine, same run: 2 processes of a pure-Python loop {machine:.2f}x one (2.0 "
           "on two idle cores)")
-    if cluster is not None:
-        dk, _ = best["dask"]
-        print(f"dask LocalCluster, 2 workers, started: {dk:,.1f} runs/s = {dk / one:.2f}x one "
-              f"local worker (goal >= 1.5x; best of {reps}); the cluster's start-up: "
-              f"{start:.1f} s")
-        rate, _, wall, _ = sweep_rate(plan, d / "dl.csv", workers=2, scheduler="local")
-        print(f"dask --scheduler local (its start-up included): {rate:,.1f} runs/s = "
-              f"{rate / one:.2f}x one local worker, {wall:.1f} s")
+    if not dask:
+        return
+    from distributed import LocalCluster
+
+    from fuzzapf_cli.sweep.run import ONE_THREAD
+
+    t0 = time.perf_counter()
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None, host="127.0.0.1", env=ONE_THREAD)
+    start = time.perf_counter() - t0
+    try:
+        sweep_rate(plan, d / "dwarm.csv", workers=2, scheduler=cluster.scheduler_address)
+        for _ in range(reps):
+            measure("dask", workers=2, scheduler=cluster.scheduler_address)
+    finally:
+        cluster.close()
+    dk, _ = best["dask"]
+    print(f"dask LocalCluster, 2 workers, started: {dk:,.1f} runs/s = {dk / one:.2f}x one "
+          f"local worker (goal >= 1.5x; best of {reps}); the cluster's start-up: "
+          f"{start:.1f} s")
+    rate, _, wall, _ = sweep_rate(plan, d / "dl.csv", workers=2, scheduler="local")
+    print(f"dask --scheduler local (its start-up included): {rate:,.1f} runs/s = "
+          f"{rate / one:.2f}x one local worker, {wall:.1f} s")
 
 
 def lockstep_against(ref: str, tmp: str, episodes: int, steps: int, k: int) -> None:
