@@ -97,7 +97,8 @@ class Shape:
     def bounds(self, i: int) -> FloatArray:
         """Obstacle i's body as a box around its reference point, (x0, y0, x1, y1) (where
         figures write its name): ±reach unless a shape knows better."""
-        r = float(np.ravel(self.reach())[i]) if np.ndim(self.reach()) else float(self.reach())
+        reach = self.reach()
+        r = float(np.ravel(reach)[i]) if np.ndim(reach) else float(reach)
         return np.array([-r, -r, r, r])
 
     def take(self, index: ArrayLike) -> Shape:
