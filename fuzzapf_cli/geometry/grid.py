@@ -424,8 +424,8 @@ class Grid(Shape):
         if not np.isfinite(self.sdf).all():
             return np.zeros((0, 2, 2))
         seg = (iso_segments(self.sdf, influence) + 0.5) * self.resolution
-        if self.yaw:
-            c, s = np.cos(self.yaw), np.sin(self.yaw)
+        if self._cs is not None:
+            c, s = self._cs
             seg = np.stack([c * seg[..., 0] - s * seg[..., 1],
                             s * seg[..., 0] + c * seg[..., 1]], axis=-1)
         return seg + self.origin
