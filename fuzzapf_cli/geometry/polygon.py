@@ -216,10 +216,7 @@ def closest(rel: FloatArray, ed: Edges) -> Nearest:
 
 
 def _closest_planes(rel: FloatArray, ed: Edges) -> Nearest:
-    p = np.ascontiguousarray(_front(rel))[..., None]  # (2, ..., k, 1), contiguous
-    extra = ed.a.ndim - p.ndim
-    if extra > 0:
-        p = p.reshape((2,) + (1,) * extra + p.shape[1:])
+    p = np.ascontiguousarray(_planes(rel, ed))  # (2, ..., k, 1), contiguous
     a, e = ed.like(p, ed.a, ed.e)
     return _closest(rel, p, a, e, ed, None)
 
