@@ -273,7 +273,6 @@ class Traces:
     def __init__(self, planner: str) -> None:
         from .planners import declared
 
-        self.planner = planner
         self.declared = declared(planner)
         self.rows: list[tuple[str, Column, Reduce, str]] | None = None
         self.ranges: list[tuple[float, float]] = []  # finite min, max of each series
