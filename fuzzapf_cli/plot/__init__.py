@@ -16,11 +16,12 @@ raises :class:`PlotDependencyError` naming the extra.
 
 from __future__ import annotations
 
+from ..engine import Run
 from .entry import plot_compare_dir, plot_runs
 from .field import field_at
 from .gif import animate_runs
 from .path import path_figure
-from .runs import Run, load_for_plot
+from .runs import load_for_plot
 from .style import (
     ANIMATION_SUFFIXES,
     MAX_OBSTACLE_LINES,
