@@ -446,12 +446,14 @@ def _motion(eps: Episodes, e: int | None = None) -> Motion:
 
 
 def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
-           bodies: list[geometry.Shape | None] | None = None) -> tuple[Episodes, State]:
+           bodies: list[geometry.Shape | None] | None = None, recorded: bool = True
+           ) -> tuple[Episodes, State]:
     """The edge where scenarios come in: constants and initial state in force-law units.
     `predicts` False: the planner sees current velocities whatever the prediction horizon
-    (`Planner.predicts`). `bodies`, a list, gets every episode's obstacles as one shape over
-    E·k bodies in scenario units (None where their kind cannot be combined so: a map per
-    episode).
+    (`Planner.predicts`). `recorded` False: no record will ask the planner for these steps
+    again (`Episodes.recorded`). `bodies`, a list, gets every episode's obstacles as one
+    shape over E·k bodies in scenario units (None where their kind cannot be combined so: a
+    map per episode).
 
     The scenarios are read in one pass (a row of numbers per episode, a column per field,
     and the obstacles' fields over all E·k obstacles at once): in a sweep an episode lasts a
@@ -508,7 +510,7 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
         closing_obs=(v_max + obs_max) * dt * SAFETY, schedule=schedule,
         accel=None if accel_ is None else accel_[0],
         v_goal_seen=None if accel_ is None or accel_[0].goal_h is None
-        else _lanes(v_goal.copy()),
+        else _lanes(v_goal.copy()), recorded=recorded,
     )
     # + 0.0: a position of -0.0 becomes 0.0, as the first step's p + 0·dt makes it, so
     # phase 3 can leave obstacles that do not move where they are
@@ -1181,10 +1183,9 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
     or else the metrics tallied on the way (`_Tally`); `stream`: the record's rows go there
     as the buffers fill (`simulate(..., sink=)`, one episode)."""
     bodies: list[geometry.Shape | None] = []
-    eps, s = _setup(scenarios, planner.predicts, None if keep_record else bodies)
-    if not keep_record:  # (the planner need keep nothing for a record)
-        eps.recorded = False
-        s.see(eps)
+    # without a record the planner need keep nothing for one (`Episodes.recorded`)
+    eps, s = _setup(scenarios, planner.predicts, None if keep_record else bodies,
+                    recorded=keep_record)
     motions = [_motion(eps, e) for e in range(len(scenarios))] if keep_record else []
     commanded = planner.commands == "velocity"
     n, k = len(scenarios), s.obs.shape[1]
