@@ -66,6 +66,14 @@ def _lanes(a: FloatArray) -> FloatArray:
     return np.asfortranarray(a) if len(a) > 1 else np.ascontiguousarray(a)
 
 
+def _all_but(n: int, rows: Mapping[int, object]) -> NDArray[np.bool_]:
+    """A mask over n episode rows, False at `rows` (the episodes that end at a step)."""
+    mask = np.ones(n, dtype=bool)
+    if rows:
+        mask[np.fromiter(rows, dtype=np.int64, count=len(rows))] = False
+    return mask
+
+
 def _nonzero(flags: NDArray[np.bool_]) -> tuple[IntArray, IntArray]:
     """The (row, column) pairs where an (E, k) mask is set, in any order (in the order of
     memory: for the layout of `_lanes`, one pass over it instead of numpy's row-major walk)."""
@@ -781,9 +789,7 @@ def termination(eps: Episodes, s: State, det: _Detectors, rho: FloatArray, ref: 
             end(int(e), "stuck", f"no progress toward the goal for "
                 f"{int(eps.window[e]) * eps.dt:g} s (closest {det.best[e] / m[e]:.3g} "
                 f"units, at t = {int(det.best_step[e]) * eps.dt:g} s)")
-        live = np.ones(len(dist), dtype=bool)
-        if ended:
-            live[np.fromiter(ended, dtype=np.int64, count=len(ended))] = False
+        live = _all_but(len(dist), ended)
         upd = better & live
         det.best, det.best_step = np.where(upd, dist, det.best), np.where(upd, step,
                                                                           det.best_step)
@@ -1254,8 +1260,7 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
                     _check_finite_forces(buf, e, step, eps.dt)
                 endings[e], steps_of[e] = ending, step
                 escapes.active.pop(e, None)  # an episode that ends mid-engagement
-            keep = np.ones(len(live), dtype=bool)
-            keep[np.fromiter(ended, dtype=np.int64, count=len(ended))] = False
+            keep = _all_but(len(live), ended)
             if tally is not None:
                 tally.finish(eps, s, live, ended, step)
             if not keep.any():
