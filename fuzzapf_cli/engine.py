@@ -1505,11 +1505,12 @@ def _finish(scn: Scenario, planner: Planner, buf: _Buffers, e: int, last: int,
     streamed run hands its last rows to the stream and comes out without its record."""
     if buf.stream is not None:
         return buf.stream.finish(buf, last, ending)
-    record = _record_rows(scn, planner, buf, e, 0, last + 1, goal_moves, breakdown, motion)
+    bodies = _bodies(scn)  # (built once for the record and the metrics)
+    record = _record_rows(scn, planner, buf, e, 0, last + 1, goal_moves, breakdown, motion,
+                          bodies)
     outcome, reason, reached_at = ending
-    metrics = compute_metrics(record, outcome, reason, scn.sim.dt,
-                              _bodies(scn),
-                              scn.robot.radius, reached_at)
+    metrics = compute_metrics(record, outcome, reason, scn.sim.dt, bodies, scn.robot.radius,
+                              reached_at)
     _check_metrics(metrics)
     return Run(scn, planner.name, record, metrics)
 
@@ -1530,10 +1531,12 @@ def _check_metrics(metrics: Metrics) -> None:
 
 def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: int,
                  end: int, goal_moves: bool, breakdown: bool = True,
-                 motion: Motion | None = None) -> Record:
+                 motion: Motion | None = None, bodies: geometry.Shape | None = None
+                 ) -> Record:
     """Steps first..end-1 of episode e as a record in scenario units, with the forces'
     breakdown. Every row is a function of its own state only, so a run cut into chunks
-    gives the same rows, bit for bit, as in one piece."""
+    gives the same rows, bit for bit, as in one piece. `bodies`: `_bodies(scn)`, if the
+    caller has it."""
     n = end - first
     rows = buf.rows(first, end - 1)
     m = scn.units.meters_per_unit / scn.planner.length_unit
@@ -1555,7 +1558,7 @@ def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: 
         lo, hi = max(start, first), min(stop, end)
         if hit.size and hi > lo:
             obs_vel[lo - first:hi - first] = vel[hit[0]]
-    shape = _bodies(scn).scaled(np.array([m]))
+    shape = (_bodies(scn) if bodies is None else bodies).scaled(np.array([m]))
     rho0 = np.array([o.influence for o in scn.obstacles], dtype=float) * m
     # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded
     # state: recompute it for all steps in one vectorized call instead of inside the loop.
