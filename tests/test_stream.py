@@ -56,6 +56,20 @@ def test_a_spilled_column_leaves_no_file(tmp_path):
     assert col.read(95, 200).tolist() == [95.0, 96.0, 97.0, 98.0, 99.0]
 
 
+def test_a_streamed_run_builds_its_bodies_once(monkeypatch):
+    """Every chunk's record and the metrics share one build of the obstacles' bodies."""
+    from fuzzapf_cli.engine import recorder
+
+    calls = []
+    build = recorder._bodies
+    monkeypatch.setattr(recorder, "_bodies", lambda scn: calls.append(1) or build(scn))
+    scn = load_scenario(resolve_scenario("fig6_moving"))
+    chunks = []
+    run = simulate(scn, "traditional", sink=chunks.append, chunk=37)
+    assert len(chunks) > 3 and len(calls) == 1
+    assert run.metrics == simulate(scn, "traditional").metrics
+
+
 @pytest.mark.parametrize("name,planner", [
     ("fig6_moving", "fuzzy"), ("accelerating_crossing_predicted", "improved"),
     ("diff_drive_swerve_agile", "dwa"), ("u_trap", "traditional"), ("fig5_narrow_channel", "orca"),

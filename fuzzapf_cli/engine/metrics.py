@@ -5,7 +5,6 @@ live episodes of a lockstep run that keeps no record (`_Tally`, `lockstep_metric
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import fields
 
 import numpy as np
@@ -13,7 +12,6 @@ from numpy.typing import NDArray
 
 from .. import geometry
 from ..kinematics import wrap_angle
-from ..scenario import Scenario
 from .lanes import FloatArray, IntArray, _keep, _nonzero, _pairs
 from .records import Ending, Metrics, Record, SimulationError
 from .state import Episodes, State
@@ -32,8 +30,10 @@ class _Tally:
     clearance so far — ρ is 1-Lipschitz in the robot's position and no gap closes by more
     than `Episodes.closing_obs` in a step, so elsewhere it cannot."""
 
-    def __init__(self, eps: Episodes, s: State, scenarios: Sequence[Scenario],
-                 bodies: geometry.Shape | None) -> None:
+    def __init__(self, eps: Episodes, s: State, bodies: geometry.Shape | None,
+                 radius: FloatArray) -> None:
+        """`bodies` and `radius` (E,): the obstacles and the robots, scenario units, as
+        `state._setup` read them (`tally_in`)."""
         n, k = s.obs.shape[:2]
         self.k = k
         self.clear = np.full(n, math.inf)  # smallest clearance so far
@@ -46,7 +46,6 @@ class _Tally:
         self.xs = s.x / self.m[:, None]  # the robot in scenario units at the last row
         self.episode = np.arange(n)  # original index of each live row
         self.out: dict[int, Metrics] = {}
-        radius = np.array([scn.robot.radius for scn in scenarios], dtype=float)
         # one robot radius for all: the very float compute_metrics subtracts
         self.radius: float | FloatArray = (float(radius[0]) if (radius == radius[0]).all()
                                            else radius)

@@ -133,8 +133,8 @@ class _Stream:
                  chunk: int) -> None:
         self.scn, self.planner, self.sink, self.chunk = scn, planner, sink, max(1, chunk)
         self.motion: Motion | None = None
-        self.metrics = MetricsAccumulator(
-            _bodies(scn), scn.robot.radius)
+        self.bodies = _bodies(scn)  # built once for every chunk's record and the metrics
+        self.metrics = MetricsAccumulator(self.bodies, scn.robot.radius)
         self.first_bad: tuple[int, float] | None = None  # first non-finite F_total handed on
         self.buf: _Buffers | None = None
         self.sunk = self.counted = 0  # steps the sink and the metrics have had
@@ -153,18 +153,18 @@ class _Stream:
         lo = min(self.sunk, self.counted)
         if lo >= end:
             return
-        rec = _record_rows(self.scn, self.planner, buf, 0, lo, end, buf.goal0 is None,
-                           True, self.motion)
+        rec = self._rows(buf, lo, end)
         if self.sink is not None and self.sunk < end:
-            self.sink(rec if self.sunk == lo else _record_rows(
-                self.scn, self.planner, buf, 0, self.sunk, end, buf.goal0 is None, True,
-                self.motion))
+            self.sink(rec if self.sunk == lo else self._rows(buf, self.sunk, end))
         self.sunk = end
         if self.counted < end:
-            self.metrics.add(rec if self.counted == lo else _record_rows(
-                self.scn, self.planner, buf, 0, self.counted, end, buf.goal0 is None, True,
-                self.motion))
+            self.metrics.add(rec if self.counted == lo else self._rows(buf, self.counted, end))
         self.counted = end
+
+    def _rows(self, buf: _Buffers, first: int, end: int) -> Record:
+        """Steps first..end-1 as a record chunk (`_record_rows`)."""
+        return _record_rows(self.scn, self.planner, buf, 0, first, end, buf.goal0 is None,
+                            True, self.motion, self.bodies)
 
     def finish(self, buf: _Buffers, last: int, ending: Ending) -> Run:
         """The last rows through `last`, then the run's metrics (the record went out)."""

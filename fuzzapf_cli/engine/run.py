@@ -120,9 +120,9 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
     buffers (`keep_record`; with each episode's limits for the record, its steps and ending)
     or else the metrics tallied on the way (`_Tally`); `stream`: the record's rows go there
     as the buffers fill (`simulate(..., sink=)`, one episode)."""
-    bodies: list[geometry.Shape | None] = []
+    tally_in: list[tuple[geometry.Shape | None, FloatArray]] = []
     # without a record the planner need keep nothing for one (`Episodes.recorded`)
-    eps, s = _setup(scenarios, planner.predicts, None if keep_record else bodies,
+    eps, s = _setup(scenarios, planner.predicts, None if keep_record else tally_in,
                     recorded=keep_record)
     motions = [_motion(eps, e) for e in range(len(scenarios))] if keep_record else []
     commanded = planner.commands == "velocity"
@@ -130,7 +130,7 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
     max_steps = int(eps.max_steps.max())
     goal_moves = bool(eps.v_goal.any()) or (eps.accel is not None and bool(eps.accel.goal.any()))
     buf = _Buffers(n, k, min(max_steps + 1, 1024), max_steps + 1) if keep_record else None
-    tally = None if keep_record else _Tally(eps, s, scenarios, bodies[0])
+    tally = None if keep_record else _Tally(eps, s, *tally_in[0])
     if buf is not None and not goal_moves:
         buf.goal[0] = s.goal
     if stream is not None and buf is not None:  # `simulate` with a sink: one episode

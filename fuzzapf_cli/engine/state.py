@@ -233,14 +233,15 @@ def _motion(eps: Episodes, e: int | None = None) -> Motion:
 
 
 def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
-           bodies: list[geometry.Shape | None] | None = None, recorded: bool = True
-           ) -> tuple[Episodes, State]:
+           tally_in: list[tuple[geometry.Shape | None, FloatArray]] | None = None,
+           recorded: bool = True) -> tuple[Episodes, State]:
     """The edge where scenarios come in: constants and initial state in force-law units.
     `predicts` False: the planner sees current velocities whatever the prediction horizon
     (`Planner.predicts`). `recorded` False: no record will ask the planner for these steps
-    again (`Episodes.recorded`). `bodies`, a list, gets every episode's obstacles as one
-    shape over E·k bodies in scenario units (None where their kind cannot be combined so: a
-    map per episode).
+    again (`Episodes.recorded`). `tally_in`, a list, gets what the metrics tally reads in
+    scenario units (`metrics._Tally`): every episode's obstacles as one shape over E·k
+    bodies (None where their kind cannot be combined so: a map per episode) and the robots'
+    radii (E,), as read here.
 
     The scenarios are read in one pass (a row of numbers per episode, a column per field,
     and the obstacles' fields over all E·k obstacles at once): in a sweep an episode lasts a
@@ -284,9 +285,9 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
     if accel_ is not None:  # accelerating bodies: as fast as they can get within max_steps
         obs_max = obs_max + accel_[1]
     window = np.maximum(1, np.ceil(np.minimum(window_s / dt, max_steps + 1))).astype(np.int64)
-    shape, every = episode_bodies([s.obstacles for s in scenarios], bodies is not None)
-    if bodies is not None:  # every episode's bodies in scenario units, one shape (`_Tally`)
-        bodies.append(every)
+    shape, every = episode_bodies([s.obstacles for s in scenarios], tally_in is not None)
+    if tally_in is not None:  # scenario units, for `_Tally`
+        tally_in.append((every, robot_radius))
     influence = np.fromiter(map(attrgetter("influence"), obstacles), dtype=float, count=n * k)
     eps = Episodes(
         scenarios=list(scenarios), m=m, dt=dt, max_steps=max_steps, speed=speed, drive=drive,
