@@ -279,7 +279,8 @@ def test_metrics_only_runs_keep_nothing_for_a_record():
 def test_orca_in_lockstep_gives_each_episode_its_own_walls():
     """RVO2's polygons come from the outlines, which a batch's stacked shapes keep for its
     first episode only: each episode gets its own back from its edges (a wall and a disc,
-    whose agent sees the wall too; walls of different lengths and vertex counts)."""
+    whose state RVO2 is given whole at every step since there are walls; walls of different
+    lengths and vertex counts)."""
     walls = [Scenario.model_validate({
         "robot": {"start": [0, y0], "velocity": [0.5, 0]}, "goal": {"position": [30, 0]},
         "sim": {"max_steps": 400},
@@ -378,6 +379,83 @@ def test_orca_stops_clear_of_a_square_wall():
 def test_orca_refuses_a_moving_wall():
     with pytest.raises(FuzzapfError, match=r"obstacles\[0\] moves"):
         simulate(_wall_scn((0.0, 0.1)), "orca")
+
+
+def _recording_rvo2(monkeypatch) -> tuple[list, dict]:  # type: ignore[no-untyped-def]
+    """Make the orca planner's RVO2 simulators note, at every doStep, the obstacle agents'
+    positions and velocities: the state the robot's half-planes are built from."""
+    import pyrvo
+
+    import fuzzapf_cli.planners.orca as orca
+
+    seen: list[tuple[np.ndarray, np.ndarray]] = []
+    made: dict[str, np.ndarray] = {}
+
+    class Recording(pyrvo.RVOSimulator):  # type: ignore[misc]
+        def do_step(self) -> None:
+            agents = range(1, self.get_num_agents())
+            seen.append((np.array([self.get_agent_position(i).to_tuple() for i in agents]),
+                         np.array([self.get_agent_velocity(i).to_tuple() for i in agents])))
+            super().do_step()
+
+    init = orca.OrcaSolver.__init__
+
+    def note_discs(self, discs, *args, **kwargs):  # type: ignore[no-untyped-def]
+        made["discs"] = discs
+        init(self, discs, *args, **kwargs)
+
+    monkeypatch.setattr(orca, "load_pyrvo", lambda: type("rvo", (), {"RVOSimulator": Recording}))
+    monkeypatch.setattr(orca.OrcaSolver, "__init__", note_discs)
+    return seen, made
+
+
+@pytest.mark.parametrize("wall", [{"segment": [[18, -4], [22, -4]]},
+                                  {"rectangle": {"center": [9, 3], "size": [2, 2]}}])
+def test_orca_sees_the_obstacles_scripted_motion_past_walls(monkeypatch, wall):
+    """RVO2 bends every agent's new velocity round the static obstacles near it: a disc
+    scripted straight through a wall (and one standing against a box, and one passing by)
+    must still be, in RVO2's state at every step, where and as fast as its script says
+    (float32, RVO2's precision). The code before wrote a disc's velocity only when its
+    script changed, so the robot planned against the bent one."""
+    seen, made = _recording_rvo2(monkeypatch)
+
+    def scene(through: list[float]) -> Scenario:
+        return _scn([wall, {"position": [20, -10], "velocity": through, "radius": 0.5},
+                     {"position": [9, 1.7], "radius": 0.5},
+                     {"position": [4, 6], "velocity": [0.3, -0.3], "radius": 0.5}])
+
+    scn = scene([0, 0.5])
+    run = simulate(scn, "orca")
+    m, rec, discs = motion_of(scn).m, run.record, made["discs"]
+    assert len(seen) == len(rec.t)  # one decision per recorded state
+    for j, (pos, vel) in enumerate(seen):
+        np.testing.assert_allclose(pos, rec.obstacles[j, discs] * m, rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(vel, rec.obstacle_vel[j, discs] * m, rtol=1e-6,
+                                   atol=1e-6, err_msg=f"step {j}")
+    # and still batch-invariant: with another episode beside it, each its own run bit for bit
+    other = scene([0.1, 0.45])
+    planner = make_planner(scn.planner, "orca")
+    for one, run in zip((scn, other), simulate_lockstep([scn, other], planner), strict=True):
+        alone = simulate(one, planner)
+        for name, want in alone.record.arrays().items():
+            np.testing.assert_array_equal(getattr(run.record, name), want, err_msg=name)
+
+
+@settings(max_examples=200, deadline=None)
+@given(n=st.integers(3, 9), seed=st.integers(0, 2**32 - 1), clockwise=st.booleans(),
+       at=st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)), m=st.floats(1e-3, 100.0))
+def test_orca_gives_rvo2_closed_outlines_counter_clockwise(n, seed, clockwise, at, m):
+    """Star-shaped outlines of either orientation, anywhere: RVO2 gets them
+    counter-clockwise, as it requires (the sign of geometry's signed area of the outline)."""
+    from fuzzapf_cli.geometry.polygon import signed_area
+    from fuzzapf_cli.planners.orca import outline_for_rvo2
+
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n)) + np.arange(n) * 1e-3  # distinct
+    pts = rng.uniform(0.5, 3.0, n)[:, None] * np.stack([np.cos(ang), np.sin(ang)], -1)
+    pts = pts[::-1] if clockwise else pts
+    (got,) = outline_for_rvo2(np.array(at), pts, True, m)
+    assert signed_area((got - np.array(at)) / m) > 0
 
 
 # ---------------------------------------------------------------- log, plot, compare

@@ -9,9 +9,10 @@ licences").
 
 The robot is RVO2 agent 0 with the scenario's radius plus `orca.safety_margin`, the speed
 limit and a preferred velocity toward the goal; every disc obstacle is an agent whose current
-and preferred velocity is its scripted one. Before each step the solver writes every agent's
-true state into RVO2 and reads back the robot's new velocity, so the obstacles never react:
-they follow their scripts whatever the robot does. RVO2 still builds the robot's half-planes
+velocity is its scripted one. Before each step the solver writes every agent's true state
+into RVO2 (`OrcaSolver.velocity`) and reads back the robot's new velocity, so the obstacles
+never react: the robot's half-planes see exactly their scripted positions and velocities,
+whatever RVO2 would make of them. RVO2 still builds the robot's half-planes
 *reciprocally* (the robot takes half of each avoidance, expecting the other agent to take
 the other half): that is ORCA's definition and no option of the library, and against a
 non-reacting obstacle the robot converges onto contact, hence the safety margin.
@@ -34,10 +35,12 @@ from numpy.typing import NDArray
 
 from ..errors import FuzzapfError
 from ..geometry import Disc, Grid, Mixed, Polygon, Shape
+from ..geometry.polygon import signed_area
 from .base import Channel, FloatArray, Forces, Planner, World
 from .registry import register
 
-#: RVO2 clamps each agent's velocity to its max speed; an obstacle's must pass unclamped.
+#: RVO2 clamps each agent's velocity to its max speed; an obstacle's must pass unclamped
+#: (among discs only, where RVO2 moves the obstacle agents by their preferred velocity)
 OBSTACLE_SPEED_LIMIT = 1e9
 
 
@@ -77,11 +80,17 @@ class OrcaSolver:
         sim.set_time_step(float(dt))
         sim.add_agent((0.0, 0.0), 0.0, int(cfg.max_neighbors), float(cfg.time_horizon),
                       float(cfg.time_horizon_obst), 1.0, 1.0, (0.0, 0.0))
-        # Obstacle agents see no other agent (neighbour distance 0): without polygons their
-        # new velocity is their preferred one, i.e. their script; the speed limit only has
-        # to let it through. (They do see the polygons: docs/model.md, "ORCA", Precision.)
+        # Obstacle agents see no other agent (max neighbours 0). Without polygons that
+        # makes their new velocity their preferred one, i.e. their script, exactly (the
+        # speed limit lets it through), so RVO2 moves them as the script does and only
+        # changes need writing. RVO2 bends an agent's velocity round the polygons within
+        # time_horizon_obst x max speed of it, so with polygons every obstacle's state is
+        # written at every step, and their speed limit is 0: they see only the walls they
+        # overlap (which costs little) and RVO2 leaves them where they were written.
+        self.walls = bool(polygons)
+        limit = 0.0 if self.walls else OBSTACLE_SPEED_LIMIT
         for _ in discs:
-            sim.add_agent((0.0, 0.0), 0.0, 0, 1.0, 1.0, 1.0, OBSTACLE_SPEED_LIMIT, (0.0, 0.0))
+            sim.add_agent((0.0, 0.0), 0.0, 0, 1.0, 1.0, 1.0, limit, (0.0, 0.0))
         self.owner: dict[int, int] = {}  # RVO2 obstacle vertex -> our obstacle index
         for i, outline in polygons:
             first = sim.add_obstacle(outline.tolist())
@@ -128,7 +137,15 @@ class OrcaSolver:
         sim.set_agent_position(0, x)
         sim.set_agent_velocity(0, v)
         sim.set_agent_pref_velocity(0, v_pref)
-        last, held, set_position = self._pos, self._vel, sim.set_agent_position
+        set_position = sim.set_agent_position
+        if self.walls:  # RVO2 would bend them round the walls: the whole state, every step
+            set_velocity = sim.set_agent_velocity
+            for i, (p, u) in enumerate(zip(pos, vel, strict=True), 1):
+                set_position(i, p)
+                set_velocity(i, u)
+            sim.do_step()
+            return sim.get_agent_velocity(0).to_tuple()  # type: ignore[no-any-return]
+        last, held = self._pos, self._vel
         if last is None or held is None or self._all_move:
             for i, p in enumerate(pos, 1):
                 set_position(i, p)
@@ -249,12 +266,13 @@ def outline_for_rvo2(at: FloatArray, outline: FloatArray, closed: bool, m: float
     """RVO2 obstacles (world coordinates, force-law units) for one straight-edged body at
     `at`: a closed outline as one polygon in counter-clockwise order (RVO2's convention),
     an open one as one two-vertex obstacle per segment."""
-    pts = at + np.asarray(outline, dtype=float) * m
+    outline = np.asarray(outline, dtype=float)
+    pts = at + outline * m
     if not closed:
         return [pts[i:i + 2] for i in range(len(pts) - 1)]
-    x, y = pts[:, 0], pts[:, 1]
-    area = float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-    return [pts if area > 0 else pts[::-1]]
+    # the orientation of the outline as given (m > 0 keeps it): the scenario's check that
+    # a closed outline has an area (`signed_area`, |A| > 1e-12) makes its sign certain
+    return [pts if signed_area(outline) > 0 else pts[::-1]]
 
 
 def preferred_velocity(x: FloatArray, goal: FloatArray, speed: FloatArray | float, dt: float
