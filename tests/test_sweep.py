@@ -100,7 +100,7 @@ def test_located_errors() -> None:
     assert "s.yaml:6:17: random.goal.positon: 'goal.positon' is not a scenario key" in text
     assert "did you mean 'position'?" in text
     assert "s.yaml:7:16: random.robot.start: needs lo <= hi" in text
-    assert "s.yaml:9:20: grid.planner.xi[1]: Input should be greater than 0" in text
+    assert "s.yaml:9:20: grid.planner.xi[1]: must be > 0.0, got -1" in text
 
 
 def test_unknown_obstacle_draw_key_and_kinds() -> None:

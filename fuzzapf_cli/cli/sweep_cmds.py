@@ -201,6 +201,7 @@ def sweep_export(
 ) -> None:
     import yaml
 
+    from ..planners.registry import split_variant
     from ..sweep import DrawError
 
     with user_errors():
@@ -220,7 +221,11 @@ def sweep_export(
             raise UserError(f"{file}: {exc}") from None
         target = output_file(output)
         data = scn.model_dump(mode="json")
-        data["planner"]["kind"] = name
+        # an escape variant (fuzzy+wall_follow) is its planner with `planner.escape` set
+        kind, strategy = split_variant(name)
+        data["planner"]["kind"] = kind
+        if strategy is not None:
+            data["planner"]["escape"] = strategy
         text = (f"# episode {episode}, grid point {grid} of sweep {file} "
                 f"(fuzzapf sweep export)\n")
         text += yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100)

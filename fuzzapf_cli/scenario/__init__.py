@@ -34,7 +34,7 @@ from .base import (
 )
 from .bundled import bundled_dir, bundled_scenarios, file_stem, resolve_scenario
 from .limits import Limits
-from .loader import load_scenario, parse_scenario
+from .loader import load_scenario, parse_scenario, with_maps
 from .problems import Loc, Located, Problem, ScenarioError
 from .readings import (
     READING_KEYS,
@@ -105,5 +105,6 @@ __all__ = [
     "registered_planners",
     "resolve_scenario",
     "split_planner",
+    "with_maps",
     "with_reading",
 ]

@@ -67,10 +67,32 @@ def parse_scenario(text: str, path: str = "<string>", *, stem: str | None = None
 
 
 def _with_maps(scn: Scenario, marked: Marked, path: str, base: Path) -> Scenario:
+    """The scenario with its maps read (`_read_maps`), its problems located in the file."""
+    out, problems = _read_maps(scn, base)
+    if problems:
+        raise ScenarioError([_at(marked, path, loc, msg) for loc, msg in problems])
+    return out
+
+
+def with_maps(scn: Scenario, base: Path | None = None) -> Scenario:
+    """A scenario validated from data (a sweep's drawn world, say) with its maps read, as
+    `load_scenario` reads them: relative map paths are taken from `base` (default: the
+    working directory). Raises ScenarioError for a missing map file or a start or goal in
+    a wall; unchanged when it has no map."""
+    if scn.map is None and all(ob.map is None for ob in scn.obstacles):
+        return scn
+    out, problems = _read_maps(scn, base or Path.cwd())
+    if problems:
+        raise ScenarioError([Problem(scn.name or "<scenario>", None, None, fmt_loc(loc), msg)
+                             for loc, msg in problems])
+    return out
+
+
+def _read_maps(scn: Scenario, base: Path) -> tuple[Scenario, list[tuple[Loc, str]]]:
     """The scenario with its maps read: a top-level `map` becomes the last obstacle (named
     'map'), each map obstacle gets its body (geometry.Grid) and an absolute `yaml` path (so
-    the resolved scenario in a log reads back on its own), and start and goal are checked
-    against the walls."""
+    the resolved scenario in a log reads back on its own); and the problems of start and goal
+    against the walls (or of a missing map file)."""
     obstacles = list(scn.obstacles)
     sources: list[Loc] = [("obstacles", i, "map", "yaml") for i in range(len(obstacles))]
     if scn.map is not None:
@@ -82,16 +104,12 @@ def _with_maps(scn: Scenario, marked: Marked, path: str, base: Path) -> Scenario
         ref = Path(ob.map.yaml).expanduser()
         where = (ref if ref.is_absolute() else base / ref).resolve()
         if not where.is_file():
-            raise ScenarioError([_at(marked, path, sources[i],
-                                     f"no such map file {str(where)!r}")])
+            return scn, [(sources[i], f"no such map file {str(where)!r}")]
         new = ob.model_copy(update={"map": ob.map.model_copy(update={"yaml": str(where)})})
         new._body, new._map_files = _grid(where, ob.map.unknown, scn.units.meters_per_unit)
         obstacles[i] = new
     out = scn.model_copy(update={"obstacles": obstacles, "map": None})
-    problems = body_problems(out, [i for i, ob in enumerate(obstacles) if ob.map is not None])
-    if problems:
-        raise ScenarioError([_at(marked, path, loc, msg) for loc, msg in problems])
-    return out
+    return out, body_problems(out, [i for i, ob in enumerate(obstacles) if ob.map is not None])
 
 
 @functools.lru_cache(maxsize=8)

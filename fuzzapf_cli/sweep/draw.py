@@ -23,6 +23,7 @@ from pydantic import ValidationError
 from ..randomized import KINDS
 from ..scenario import (
     READINGS,
+    Located,
     Planner,
     Scenario,
     ScenarioError,
@@ -30,7 +31,9 @@ from ..scenario import (
     Units,
     load_scenario,
     resolve_scenario,
+    with_maps,
 )
+from ..scenario.problems import fmt_loc
 from .spec import SweepSpec, located, parse_sweep, read_text
 
 #: sections validated once per grid point (unless a key inside them is drawn per episode)
@@ -114,8 +117,10 @@ class Plan:
             try:
                 base = load_scenario(target).model_dump(mode="json")
             except ScenarioError as exc:
-                if not Path(target).exists():
-                    raise located(str(p), text, ("base",), str(exc.problems[0].message)) from None
+                first = exc.problems[0]
+                if not Path(target).exists() or first.line is None:  # not a readable file
+                    where = "" if first.path in ref else f"{first.path}: "
+                    raise located(str(p), text, ("base",), where + first.message) from None
                 raise
         plan = cls(spec, str(p), text, base)
         plan._check_grid()
@@ -177,6 +182,7 @@ class Plan:
         spec = self.spec
         rng = self.rng(i)
         redraws = dict.fromkeys(REASONS, 0)
+        last = ""
         for _ in range(spec.redraw_limit):
             data = {k: self.base[k] for k in ("robot", "goal", "obstacles") if k in self.base}
             drawn: dict[str, Any] = {}
@@ -197,6 +203,8 @@ class Plan:
                 lo, hi = rule
                 if isinstance(lo, list):
                     value: Any = [float(rng.uniform(a, b)) for a, b in zip(lo, hi, strict=True)]
+                elif key in spec.integer_draws:
+                    value = int(rng.integers(lo, hi + 1))
                 else:
                     value = float(rng.uniform(lo, hi))
                 set_path(data, key, value)
@@ -208,8 +216,10 @@ class Plan:
                 try:
                     for g in range(len(spec.grid_points)):
                         ep.scenarios[g] = self._build(ep, g)
-                except ValueError:
+                except ValueError as exc:
                     reason = "invalid"
+                    last = _why(exc) + (f" (grid point {spec.grid_points[g]})"
+                                        if len(spec.grid_points) > 1 else "")
                 else:
                     if "obstacles" in drawn:
                         drawn["obstacles"] = json.dumps(
@@ -218,9 +228,10 @@ class Plan:
                              for o in drawn["obstacles"]])
                     return ep
             redraws[reason] += 1
+        why = f"; the last invalid one: {last}" if redraws["invalid"] else ""
         raise DrawError(f"episode {i}: no valid world in {spec.redraw_limit} draws "
-                        f"({', '.join(f'{k}: {v}' for k, v in redraws.items() if v)}); widen "
-                        "the ranges or lower obstacles.count")
+                        f"({', '.join(f'{k}: {v}' for k, v in redraws.items() if v)}{why}); "
+                        "widen the ranges or lower obstacles.count")
 
     def scenario(self, ep: Episode, g: int) -> Scenario:
         """The scenario of episode `ep` at grid point g (planner.kind: the base's)."""
@@ -243,13 +254,28 @@ class Plan:
                                                       else "")
         data["description"] = (f"Episode {ep.index} of sweep {self.name} (seed "
                                f"{self.spec.seed}), grid point {self.spec.grid_points[g]}")
-        return Scenario.model_validate(data)
+        # a map's body is read by the loader, not by validation (the base's paths are absolute)
+        return with_maps(Scenario.model_validate(data))
 
     def grid_columns(self, g: int) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for key, value in self.spec.grid_points[g].items():
             out.update(_columns(key, value))
         return out
+
+
+def _why(exc: ValueError) -> str:
+    """The first problem of a world the scenario refused, as `field: message`."""
+    if isinstance(exc, ValidationError):
+        e = exc.errors()[0]
+        ctx = (e.get("ctx") or {}).get("error")
+        loc, msg = ctx.problems[0] if isinstance(ctx, Located) else ((), e["msg"])
+        where = fmt_loc((*e["loc"], *loc))
+        return f"{where}: {msg}" if where else str(msg).removeprefix("Value error, ")
+    if isinstance(exc, ScenarioError):
+        p = exc.problems[0]
+        return f"{p.field}: {p.message}" if p.field else p.message
+    return str(exc)
 
 
 def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:

@@ -28,7 +28,7 @@ from ..randomized import KINDS
 from ..scenario import Located, Problem, Scenario, ScenarioError
 from ..scenario.problems import did_you_mean as _did_you_mean
 from ..scenario.problems import fmt_loc as _fmt_loc
-from ..scenario.translate import _unwrap
+from ..scenario.translate import _message, _unwrap
 from ..scenario.translate import problems_from as _problems_from
 from ..scenario.yaml12 import compose as _compose
 
@@ -105,13 +105,20 @@ def _is_number(annotation: Any) -> bool:
     return any(t in (float, int) for t in _unwrap(annotation))
 
 
+def _is_integer(annotation: Any) -> bool:
+    """An integer key (sim.max_steps): drawn among the integers of its range."""
+    types = _unwrap(annotation)
+    return int in types and float not in types
+
+
 def _check_value(path: Key, value: Any) -> str | None:
     """Why `value` cannot stand at scenario key `path` (its field's own checks), or None."""
     try:
         TypeAdapter(_leaf(path)).validate_python(value)
     except ValidationError as exc:
         e = exc.errors()[0]
-        return e["msg"].removeprefix("Value error, ") + f", got {value!r}"
+        msg = _message(e, tuple(e["loc"]), value)  # worded as the scenario's own problems
+        return msg if ", got " in msg else f"{msg}, got {value!r}"
     return None
 
 
@@ -180,16 +187,7 @@ class SweepSpec(_Model):
                 try:
                     out[key] = ObstacleDraws.model_validate(value)
                 except ValidationError as exc:
-                    for e in exc.errors():
-                        ctx = (e.get("ctx") or {}).get("error")
-                        subs = ctx.problems if isinstance(ctx, Located) else [((), None)]
-                        for rel, msg in subs:
-                            loc = (key, *e["loc"], *rel)
-                            if e["type"] == "extra_forbidden":
-                                name = str(e["loc"][-1])
-                                msg = f"unknown key {name!r}" + _did_you_mean(
-                                    name, ObstacleDraws.model_fields)
-                            problems.append((loc, msg or _short(e)))
+                    problems += [((key, *loc), msg) for loc, msg in _obstacle_problems(exc, value)]
                 continue
             try:
                 annotation = _leaf(tuple(key.split(".")))
@@ -256,6 +254,13 @@ class SweepSpec(_Model):
         return self
 
     @cached_property
+    def integer_draws(self) -> frozenset[str]:
+        """The `random` keys of integer scenario fields (drawn uniformly among the integers
+        in [lo, hi], not as floats the field would refuse)."""
+        return frozenset(k for k in self.random if k != "obstacles"
+                         and _is_integer(_leaf(tuple(k.split(".")))))
+
+    @cached_property
     def grid_points(self) -> list[dict[str, Any]]:
         """Every grid point as {key: value}, in product order (index = the `grid` column)."""
         keys = list(self.grid)
@@ -271,8 +276,40 @@ def _is_pair(v: Any) -> bool:
     return isinstance(v, list) and len(v) == 2 and all(_is_num(x) for x in v)
 
 
-def _short(err: dict[str, Any]) -> str:
-    return str(err["msg"]).removeprefix("Value error, ")
+def _obstacle_problems(exc: ValidationError, value: Any) -> list[tuple[tuple[str | int, ...],
+                                                                      str]]:
+    """`random.obstacles` problems as (loc, message), worded as the scenario's are. A draw
+    is a number or a [lo, hi] range (a union): only the branch the value took is reported,
+    and pydantic's branch names ('tuple[int, int]') are left out of the location."""
+    out: list[tuple[tuple[str | int, ...], str]] = []
+    for e in exc.errors():
+        loc = tuple(e["loc"])
+        ctx = (e.get("ctx") or {}).get("error")
+        if isinstance(ctx, Located):
+            out += [((*loc, *rel), msg) for rel, msg in ctx.problems]
+            continue
+        if e["type"] == "extra_forbidden":
+            name = str(loc[-1])
+            out.append((loc, f"unknown key {name!r}"
+                        + _did_you_mean(name, ObstacleDraws.model_fields)))
+            continue
+        field = loc[0] if loc else None
+        given = value.get(field) if isinstance(value, dict) else None
+        if len(loc) > 1 and isinstance(loc[1], str) and field != "region":  # a union branch
+            ranged = loc[1].startswith("tuple")
+            if ranged != isinstance(given, list):
+                continue  # the branch the value did not take
+            loc = (field, *loc[2:])
+            if not ranged:
+                number = "an integer" if field == "count" else "a number"
+                out.append((loc, f"must be {number} or a range [lo, hi], got {given!r}"))
+                continue
+        node = given
+        for part in loc[1:]:
+            node = node[part] if isinstance(node, list) and isinstance(part, int) \
+                and part < len(node) else None
+        out.append((loc, _message(e, loc, node)))
+    return out
 
 
 class _Errors:
