@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from fuzzapf_cli import load_scenario, simulate
 from fuzzapf_cli.engine import lockstep_metrics
-from fuzzapf_cli.fuzzy import Controller, FuzzySystem, paper_controllers
+from fuzzapf_cli.fuzzy import Controller, FuzzySystem, Joint, paper_controllers
 from fuzzapf_cli.scenario.bundled import resolve_scenario
 
 numba = pytest.importorskip("numba")
@@ -68,17 +68,20 @@ def test_kernel_equals_the_numpy_path_on_the_paper_controllers(key: str) -> None
     _same_bits(few, np.concatenate([numpy_path[n * 10:n * 11] for n in range(1, 9)]))
 
 
-def test_the_kernel_has_no_fused_multiply_add() -> None:
-    """H = Q + c·R must round twice, as numpy does: no FMA in the machine code."""
+@pytest.mark.parametrize("name", ["min_max_centroid", "gauss_exponents"])
+def test_the_kernel_has_no_fused_multiply_add(name: str) -> None:
+    """H = Q + c·R, the wrap r + P·ceil(…) and d − P·rint(…) must round twice, as numpy
+    does: no FMA in the machine code."""
     from fuzzapf_cli.fuzzy import kernel
 
     x = np.linspace(0.0, 2.0, 100)
     PAPER["eta"].evaluate(x, x, compiled=True)
-    cached = kernel.min_max_centroid
+    cached = getattr(kernel, name)
     # numba does not show the machine code of cached functions: compile the same function
     # with the same options, without the cache
     options = {k: v for k, v in cached.targetoptions.items() if k not in ("cache", "nopython")}
     fresh = numba.njit(**options)(cached.py_func)
+    assert cached.signatures
     for sig in cached.signatures:
         fresh.compile(sig)
         asm = fresh.inspect_asm(sig)
@@ -131,19 +134,68 @@ def test_kernel_equals_the_numpy_path_on_random_systems(data: dict[str, Any],
                    c.evaluate(*(v[:300] for v in x)))
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_joint_evaluation_equals_each_controller_alone() -> None:
+    """Both paper controllers in one `Joint` call, θ's memberships computed once, give each
+    one's own bits (numpy path), over several chunks and a short last one."""
+    eta, k_v = PAPER["eta"], PAPER["k_v_rep"]
+    rng = np.random.default_rng(7)
+    d, theta = _inputs(eta, 5000, rng)
+    dv, _ = _inputs(k_v, 5000, rng)
+    joint = Joint([eta, k_v], uses=[(0, 1), (2, 1)], chunk=1500)
+    assert joint._n_rows == 4 + 8 + 7  # θ's 8 sets once
+    got_eta, got_k_v = joint([d, theta, dv])
+    _same_bits(got_eta, eta.evaluate(d, theta))
+    _same_bits(got_k_v, k_v.evaluate(dv, theta))
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_joint_keeps_apart_an_input_its_controllers_see_differently() -> None:
+    """An input shared by two controllers whose variables differ (another universe, another
+    shape) gets rows for each; tri sets go through numpy beside the Gaussians."""
+    base = PAPER["eta"].spec.model_dump(by_alias=True)
+    other = PAPER["eta"].spec.model_dump(by_alias=True)
+    other["inputs"][0]["universe"] = [0.0, 1.5]
+    other["inputs"][0]["sets"][1] = {"name": "SD", "mf": "trimf", "params": [0.2, 0.6, 1.0]}
+    a = Controller(FuzzySystem.model_validate(base))
+    b = Controller(FuzzySystem.model_validate(other))
+    rng = np.random.default_rng(3)
+    d, theta = _inputs(a, 3000, rng)
+    joint = Joint([a, b])
+    assert joint._n_rows == 2 * 4 + 8
+    got_a, got_b = joint([d, theta])
+    _same_bits(got_a, a.evaluate(d, theta))
+    _same_bits(got_b, b.evaluate(d, theta))
+
+
+def test_controllers_with_the_same_output_sets_share_their_tables() -> None:
+    eta, k_v = PAPER["eta"], PAPER["k_v_rep"]
+    assert eta._outputs[0].cake is k_v._outputs[0].cake
+    assert not eta._outputs[0].cake._tab.flags.writeable
+
+
 def test_lockstep_uses_the_kernel_one_episode_and_default_calls_do_not(
         monkeypatch: pytest.MonkeyPatch) -> None:
+    """Many episodes in lockstep evaluate the controllers through the kernel (`Joint`): both
+    in one call where they take the same points (η only inside ρ0, K'_v where the velocity
+    term acts: the same under the robust reading), each on its own where not (the paper's
+    reading, whose velocity term acts at any distance); a single run and a default call
+    never do."""
     scns = [load_scenario(resolve_scenario("fig6_moving")) for _ in range(2)]
+    robust = [s.model_copy(update={"planner": s.planner.model_copy(update={
+        "velocity_repulsion": "closing"})}) for s in scns]
     calls = []
-    compiled = type(PAPER["eta"]._compiled)
-    monkeypatch.setattr(compiled, "__call__",
-                        lambda self, flat: calls.append(1) or np.full(flat[0].size, 50.0))
+    monkeypatch.setattr(Joint, "__call__", lambda self, flat: calls.append(len(flat)) or [
+        np.full(flat[0].size, 50.0) for _ in self._programs])
     x = np.linspace(0.0, 2.0, 5000)
     PAPER["eta"].evaluate(x, x)
     simulate(scns[0], "fuzzy")
     assert not calls
     lockstep_metrics(scns, "fuzzy")
-    assert calls
+    assert set(calls) == {2}  # (d, θ) or (ΔV, θ)
+    calls.clear()
+    lockstep_metrics(robust, "fuzzy")
+    assert set(calls) == {3}  # (d, θ, ΔV): both controllers at once
 
 
 def test_a_single_run_does_not_import_numba() -> None:

@@ -7,7 +7,8 @@ The package depends on nothing above it. Its rooms:
 * :mod:`.operators` — AND/OR/implication/aggregation by name;
 * :mod:`.defuzzify` — the registry of defuzzifiers;
 * :mod:`.layer_cake` — the exact min–max centroid from sorted tables;
-* :mod:`.controller` — :class:`Controller`, the compiled evaluator;
+* :mod:`.controller` — :class:`Controller`, the compiled evaluator, and :class:`Joint`,
+  several of the paper's kind through the compiled kernel (:mod:`.kernel`, numba) at once;
 * :mod:`.table` — a two-input controller as a lookup table (an explicit approximation);
 * :mod:`.paper` — the paper's two controllers as data;
 * :mod:`.formats` — MATLAB ``.fis`` and fuzzylite ``.fll`` import/export, by file suffix.
@@ -15,7 +16,7 @@ The package depends on nothing above it. Its rooms:
 
 from __future__ import annotations
 
-from .controller import Controller
+from .controller import Controller, Joint
 from .paper import (
     CONTROLLER_KEYS,
     PLANNER_INPUTS,
@@ -52,6 +53,7 @@ __all__ = [
     "FuzzySystem",
     "FuzzyVariable",
     "GaussSet",
+    "Joint",
     "Located",
     "Rule",
     "ShapeSet",

@@ -20,7 +20,7 @@ Batches run in chunks, so memory stays a few MB whatever the batch size.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from operator import itemgetter
 from typing import Any
 
@@ -309,7 +309,9 @@ class Controller:
         fast = all(o.fast for o in self._outputs)
         widest = max(o.chunk_sets for o in self._outputs)
         self._chunk = _CHUNK if fast else max(1, _DENSE_SAMPLES // (widest * self.resolution))
-        self._compiled: _Compiled | None = None  # set by the next line where it applies
+        # set by the next line where they apply: the compiled kernel's rules and tables
+        self._kernel_plan: tuple[_Plan, LayerCake, float] | None = None
+        self._compiled: Joint | None = None
         plain = self._plain_min_max_centroid()
         if plain is None and len(self._outputs) == 1:
             plain = lambda flat: self._run(flat)[0]  # noqa: E731
@@ -361,7 +363,8 @@ class Controller:
         if self._single is not None:  # one output: the paper's controllers' path
             run = self._single
             if compiled and self._compiled is not None and self._compiled.ready():
-                run = self._compiled
+                res = self._compiled(flat)[0]
+                return res.reshape(shape) if shape else res[0]
             if k <= step:
                 res = run(flat)
             else:
@@ -427,9 +430,8 @@ class Controller:
             factored = _factor_rules(plan, norm)
             if norm is np.minimum and cake is not None:
                 few = _few_points(plan, cake, fallback)
-                compiled = _Compiled(mfs, cols[0][rule_of], cols[1][rule_of],
-                                     np.array([*starts.tolist(), rule_of.size]), cake,
-                                     fallback)
+                self._kernel_plan = (plan, cake, fallback)
+                compiled = Joint([self])
         self._compiled = compiled
 
         def run(flat: list[FloatArray]) -> FloatArray:
@@ -556,31 +558,119 @@ class Controller:
         return f"Controller(({ins}) -> {outs}, resolution={self.resolution})"
 
 
-class _Compiled:
-    """The paper's path (two inputs, plain AND = min rules, min–max layer-cake centroid) as
-    `fuzzy.kernel`'s compiled loop over the points, from numpy's memberships. The kernel
-    module, hence numba, is imported on the first call of `ready`; without numba, `ready`
-    is False and the numpy path runs."""
+class Joint:
+    """Controllers of the compiled kernel's kind (two inputs, plain AND = min rules, min–max
+    layer-cake centroid: the paper's) evaluated together on many points through
+    `fuzzy.kernel`, from numpy's memberships, with the same bits as each one's own
+    evaluation.
 
-    __slots__ = ("_args", "_fallback", "_mfs")
+    `uses` gives, per controller, which of the call's inputs are its two: an input that
+    several controllers take (θ, for both of the paper's) has its memberships computed once
+    where their variables agree. Per chunk of points: one compiled pass writes every Gaussian
+    set's exponent, one numpy ``exp`` takes them all (other shapes: their numpy function),
+    then one kernel call per controller. The kernel module, hence numba, is imported on the
+    first call of `ready`; without numba, `ready` is False (callers evaluate with numpy)."""
 
-    def __init__(self, mfs: tuple[Memberships, ...], col_a: IntArray, col_b: IntArray,
-                 seg: IntArray, cake: LayerCake, fallback: float) -> None:
-        self._mfs = mfs
-        self._fallback = float(fallback)
-        self._args = (*(np.ascontiguousarray(x, dtype=np.int64) for x in (col_a, col_b, seg)),
-                      *cake.tables)
+    __slots__ = ("_chunk", "_gauss", "_inputs", "_k", "_n_gauss", "_n_rows", "_others",
+                 "_programs")
+
+    def __init__(self, controllers: Sequence[Controller],
+                 uses: Sequence[tuple[int, int]] | None = None, chunk: int = _CHUNK) -> None:
+        if uses is None:
+            uses = [(0, 1)] * len(controllers)
+        self._chunk = chunk
+        # one block of rows per distinct (input, variable): Gaussian sets first, then others
+        blocks: dict[tuple[int, Any], tuple[int, Memberships]] = {}
+        for ctl, use in zip(controllers, uses, strict=True):
+            if ctl._kernel_plan is None:
+                raise ValueError(f"{ctl!r} is not of the compiled kernel's kind")
+            for i, mf in zip(use, ctl._mf, strict=True):
+                blocks.setdefault((i, mf.key), (i, mf))
+        where: dict[tuple[int, Any], list[int]] = {}
+        gauss: list[tuple[int, float, float]] = []  # (block, mean, coef) per Gaussian row
+        for b, (key, (_, mf)) in enumerate(blocks.items()):
+            where[key] = [0] * mf.size
+            for j, (mean, coef) in sorted(mf.gauss_sets().items()):
+                where[key][j] = len(gauss)
+                gauss.append((b, mean, coef))
+        n_rows = len(gauss)
+        self._others = []
+        for key, (i, mf) in blocks.items():
+            rest = [j for j in range(mf.size) if j not in mf.gauss_sets()]
+            if rest:
+                for j in rest:
+                    where[key][j] = n_rows
+                    n_rows += 1
+                self._others.append((i, mf, np.array(rest, dtype=np.intp),
+                                     np.array([where[key][j] for j in rest], dtype=np.intp)))
+        self._n_rows = n_rows
+        # the blocks' inputs, prepared (clipped or wrapped) each by its own variable
+        self._inputs = [i for i, _ in blocks.values()]
+        lo, hi, period = (np.array(c, dtype=np.float64)
+                          for c in zip(*(mf.bounds for _, mf in blocks.values()), strict=True))
+        inv = np.divide(1.0, period, out=np.zeros_like(period), where=period > 0)
+        self._gauss = (lo, hi, period, inv, np.array([g[0] for g in gauss], dtype=np.int64),
+                       np.array([g[1] for g in gauss]), np.array([g[2] for g in gauss]))
+        self._n_gauss = len(gauss)
+        self._programs = []
+        for ctl, use in zip(controllers, uses, strict=True):
+            plan, cake, fallback = ctl._kernel_plan  # type: ignore[misc]
+            rows = [where[(i, mf.key)] for i, mf in zip(use, ctl._mf, strict=True)]
+            self._programs.append((*_program(plan, rows), *cake.tables, float(fallback)))
+        self._k = len(self._programs)
 
     @staticmethod
     def ready() -> bool:
         return _kernel() is not None
 
-    def __call__(self, flat: list[FloatArray]) -> FloatArray:
-        a = np.ascontiguousarray(self._mfs[0](flat[0]))
-        b = np.ascontiguousarray(self._mfs[1](flat[1]))
-        out = np.empty(a.shape[0], dtype=np.float64)
-        _kernel().min_max_centroid(a, b, *self._args, self._fallback, out)  # type: ignore[union-attr]
-        return out
+    def __call__(self, flat: Sequence[FloatArray]) -> list[FloatArray]:
+        """Each controller's outputs (k,) for the call's inputs, each (k,)."""
+        k = flat[0].shape[0]
+        outs = [np.empty(k, dtype=np.float64) for _ in range(self._k)]
+        step = self._chunk
+        kern = _kernel()
+        for i in range(0, k, step):
+            j = min(i + step, k)
+            z = self._rows([f[i:j] for f in flat], kern)
+            for prog, out in zip(self._programs, outs, strict=True):
+                kern.min_max_centroid(z, *prog, out[i:j])
+        return outs
+
+    def _rows(self, xs: list[FloatArray], kern: Any) -> FloatArray:
+        """(rows, k) memberships of the inputs' sets (`__init__`'s layout)."""
+        z = np.empty((self._n_rows, xs[0].shape[0]), dtype=np.float64)
+        if self._n_gauss:
+            g = z[:self._n_gauss]
+            kern.gauss_exponents(np.array([xs[i] for i in self._inputs], dtype=np.float64),
+                                 *self._gauss, g)
+            np.exp(g, out=g)
+        for i, mf, sets, rows in self._others:
+            z[rows] = mf(xs[i])[:, sets].T
+        return z
+
+
+def _program(plan: _Plan, rows: list[list[int]]) -> tuple[IntArray, ...]:
+    """`kernel.min_max_centroid`'s rule arrays for `_factor_plan`'s plan, its inputs' sets at
+    the membership rows `rows` (per input, the row of each set)."""
+    inner: dict[tuple[int, ...], int] = {}
+    inner_rows: list[int] = []
+    inner_ptr = [0]
+    set_ptr = [0]
+    outer: list[int] = []
+    inner_of: list[int] = []
+    for side, groups in plan:
+        for o, ins in groups:
+            key = tuple(rows[1 - side][j] for j in ins)
+            if key not in inner:
+                inner[key] = len(inner)
+                inner_rows.extend(key)
+                inner_ptr.append(len(inner_rows))
+            outer.append(rows[side][o])
+            inner_of.append(inner[key])
+        set_ptr.append(len(outer))
+    nan_rows = sorted({r for rs in rows for r in rs})
+    return tuple(np.array(a, dtype=np.int64) for a in (nan_rows, inner_ptr, inner_rows,
+                                                        set_ptr, outer, inner_of))
 
 
 _KERNEL: list[Any] = []  # [the fuzzy.kernel module, or None without numba], once looked up

@@ -1,16 +1,23 @@
-"""The paper's path for large batches as one compiled loop (numba, the optional ``fast`` extra).
+"""The paper's path for large batches as compiled loops (numba, the optional ``fast`` extra).
 
-Imported only by an evaluation that asks for it (``Controller.evaluate(..., compiled=True)``:
-the fuzzy planner with many episodes in lockstep), never at start-up nor by a single run;
-numba caches the compiled code on disk (``cache=True``), so only the first use on a machine
-compiles. It computes, per point, exactly the numpy path's operations on exactly the same
-values, so it gives the same bits (docs/model.md, "Speed"; tested against the numpy path):
+Imported only by an evaluation that asks for it (``Controller.evaluate(..., compiled=True)``
+and `controller.Joint`: the fuzzy planner with many episodes in lockstep), never at start-up
+nor by a single run; numba caches the compiled code on disk (``cache=True``), so only the
+first use on a machine compiles. Each loop computes, per point, exactly the numpy path's
+operations on exactly the same values, so it gives the same bits (docs/model.md, "Speed";
+tested against the numpy path):
 
-* the memberships stay numpy's (the caller passes them in): numpy's ``exp`` is its own SIMD
-  code on some machines, not the C library's that numba would call;
-* set strengths are max over the rules of min(a_i, b_j): min and max only select, so any
-  order gives the same value (and a NaN input makes the point NaN, as in ``LayerCake``);
-* each query's rank in its sorted envelope is an exact count (the ``SortedRows`` buckets,
+* `gauss_exponents` writes the argument of each Gaussian set's ``exp``, (x − c)²·(−1/2σ²)
+  (the periodic distance wrapped by rint first), for all sets of all inputs in one pass; the
+  caller takes one numpy ``exp`` over all of them: numpy's ``exp`` is its own SIMD code on
+  some machines, not the C library's that numba would call. Clipping, wrapping, subtraction,
+  rint and products are exactly rounded IEEE operations, the same in any implementation;
+* set strengths are max over the rules of min(a_i, b_j), with the max over an input's sets
+  factored out as in the numpy path (`controller._factor_rules`): min and max only select,
+  so any order gives the same value (and a NaN input makes the point NaN, as in `LayerCake`);
+* the strengths are sorted by a sorting network (four sets: the paper's) or an insertion
+  sort; ties may fall in either order (`LayerCake`: the same bits);
+* each query's rank in its sorted envelope is an exact count (the `SortedRows` buckets,
   then a binary search inside the bucket), whatever the algorithm;
 * H = Q + c·R and the layer sums are the same IEEE operations in the same order; numba
   compiles without fastmath, so nothing is reassociated or fused into an FMA.
@@ -20,107 +27,218 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
+_OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def min_max_centroid(a: FloatArray, b: FloatArray, col_a: IntArray, col_b: IntArray,
-                     seg: IntArray, vals: FloatArray, below: NDArray[np.int32], b0: int,
+
+@intrinsic
+def _bits(typingctx, x):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The IEEE bit pattern of a float64 as an int64 (a register move, no memory trip)."""
+    if x != types.float64:
+        return None
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.bitcast(args[0], context.get_value_type(types.int64))
+    return types.int64(types.float64), codegen
+
+
+@numba.njit(**_OPTIONS)
+def gauss_exponents(x: FloatArray, lo: FloatArray, hi: FloatArray, period: FloatArray,
+                    inv: FloatArray, row_input: IntArray, mean: FloatArray, coef: FloatArray,
+                    z: FloatArray) -> None:  # pragma: no cover - compiled
+    """z[r, p] = (x' − mean[r])²·coef[r] for the (inputs, k) inputs x, x' being input
+    row_input[r] prepared as `Memberships` does: clipped to [lo, hi], or, where period > 0,
+    wrapped once into [lo, lo + period] when outside it (hi holds lo + period) and the
+    distance reduced by P·rint(distance / P) (`membership._group`'s `gauss_periodic`)."""
+    n_in, k = x.shape
+    prep = np.empty((n_in, k))
+    for i in range(n_in):
+        a, b, p_i, inv_i = lo[i], hi[i], period[i], inv[i]
+        src, dst = x[i], prep[i]
+        if p_i == 0.0:
+            for p in range(k):
+                v = src[p]
+                # np.minimum(np.maximum(x, lo), hi); NaN stays NaN
+                v = a if v < a else v
+                dst[p] = b if v > b else v
+        else:
+            for p in range(k):
+                v = src[p]
+                if not (a <= v <= b):  # Memberships._wrap: fmod is exact
+                    r = np.fmod(v, p_i)
+                    v = r + p_i * np.ceil((a - r) * inv_i)
+                dst[p] = v
+    for r in range(row_input.shape[0]):
+        i = row_input[r]
+        xr, out, m, c = prep[i], z[r], mean[r], coef[r]
+        p_i, inv_i = period[i], inv[i]
+        if p_i == 0.0:
+            for p in range(k):
+                d = xr[p] - m
+                d = d * d
+                out[p] = d * c
+        else:
+            for p in range(k):
+                d = xr[p] - m
+                t = np.rint(d * inv_i)
+                t = t * p_i
+                d = d - t
+                d = d * d
+                out[p] = d * c
+
+
+@numba.njit(inline="always")
+def _h(e: int, cq: float, vals: FloatArray, below: NDArray[np.int32], b0: int, shift: int,
+       nb: int, n: int, tab: FloatArray) -> tuple[float, float]:  # pragma: no cover - compiled
+    """(area, moment) of H_e(cq) = Q + cq·R at cq's rank in envelope e (`SortedRows.rank`)."""
+    bucket = ((_bits(cq + 0.0) - b0) >> shift) + 1  # -0.0 -> +0.0, as SortedRows.rank
+    if bucket < 0:
+        bucket = 0
+    elif bucket > nb - 1:
+        bucket = nb - 1
+    at = e * (nb + 1) + bucket
+    lo = np.int64(below[at])
+    size = np.int64(below[at + 1]) - lo
+    base = e * (n + 1)
+    while size > 1:  # a fuller bucket (few): halve it down to one value
+        half = size >> 1
+        if vals[base + lo + half] < cq:
+            lo += half
+        size -= half
+    lo += vals[base + lo] < cq  # (an empty bucket: the next value, >= cq)
+    t = base + lo
+    return tab[t, 0] + cq * tab[t, 2], tab[t, 1] + cq * tab[t, 3]
+
+
+@numba.njit(**_OPTIONS)
+def min_max_centroid(z: FloatArray, nan_rows: IntArray, inner_ptr: IntArray,
+                     inner_rows: IntArray, set_ptr: IntArray, outer: IntArray,
+                     inner: IntArray, vals: FloatArray, below: NDArray[np.int32], b0: int,
                      shift: int, nb: int, n: int, tab: FloatArray, fallback: float,
                      out: FloatArray) -> None:  # pragma: no cover - compiled
-    """Centroids of k points into `out` from their (k, na), (k, nb_sets) input memberships.
+    """Centroids of the k points (columns) of the membership rows z into `out`.
 
-    Rule r of the used set s (rules seg[s] <= r < seg[s + 1]) fires min(a[:, col_a[r]],
-    b[:, col_b[r]]). The tables are `LayerCake.tables`: envelope e's n sorted values at
-    vals[e(n + 1):], its bucket counts at below[e(nb + 1):] (`SortedRows`), and at rank r
-    its (Q_area, Q_moment, R_area, R_moment) in row e(n + 1) + r of `tab`."""
-    k = a.shape[0]
-    u = seg.shape[0] - 1
-    # set strengths for all points first, set by set over contiguous rows (SIMD)
-    a_rows, b_rows = a.T.copy(), b.T.copy()
-    strength = np.empty((u, k))
+    A point is NaN where any of its nan_rows is. Inner row j is the max of the rows
+    inner_rows[inner_ptr[j]:inner_ptr[j + 1]] of z; used set s fires max over its groups g
+    (set_ptr[s] <= g < set_ptr[s + 1]) of min(z[outer[g]], inner row inner[g]). The tables
+    are `LayerCake.tables`: envelope e's n sorted values at vals[e(n + 1):], its bucket counts
+    at below[e(nb + 1):] (`SortedRows`), and at rank r its (Q_area, Q_moment, R_area,
+    R_moment) in row e(n + 1) + r of `tab`."""
+    k = z.shape[1]
+    u = set_ptr.shape[0] - 1
+    nan = np.zeros(k, dtype=np.bool_)
+    for i in range(nan_rows.shape[0]):
+        x = z[nan_rows[i]]
+        for p in range(k):
+            nan[p] |= x[p] != x[p]
+    m = np.empty((inner_ptr.shape[0] - 1, k))
+    for j in range(inner_ptr.shape[0] - 1):
+        mj = m[j]
+        x = z[inner_rows[inner_ptr[j]]]
+        for p in range(k):
+            mj[p] = x[p]
+        for i in range(inner_ptr[j] + 1, inner_ptr[j + 1]):
+            x = z[inner_rows[i]]
+            for p in range(k):
+                mj[p] = max(mj[p], x[p])
+    w = np.empty((u, k))
     for s in range(u):
-        r0 = seg[s]
-        x, y = a_rows[col_a[r0]], b_rows[col_b[r0]]
-        ws = strength[s]
+        ws = w[s]
+        g = set_ptr[s]
+        x, y = z[outer[g]], m[inner[g]]
         for p in range(k):
             ws[p] = min(x[p], y[p])
-        for r in range(r0 + 1, seg[s + 1]):
-            x, y = a_rows[col_a[r]], b_rows[col_b[r]]
+        for g in range(set_ptr[s] + 1, set_ptr[s + 1]):
+            x, y = z[outer[g]], m[inner[g]]
             for p in range(k):
                 ws[p] = max(ws[p], min(x[p], y[p]))
-    w = np.empty(u)
-    idx = np.empty(u, dtype=np.int64)
-    c = np.empty(2 * u - 1)
-    env = np.empty(2 * u - 1, dtype=np.int64)
-    area_h = np.empty(2 * u - 1)
-    moment_h = np.empty(2 * u - 1)
-    bits = np.empty(1)
-    bits_i = bits.view(np.int64)
-    for p in range(k):
-        # min and max do not propagate NaN here; a NaN strength makes the point NaN (as
-        # LayerCake does): a NaN membership comes only from a NaN (or, periodic, infinite)
-        # input, which makes every membership of that input NaN
-        nan = False
-        for s in range(u):
-            w[s] = strength[s, p]
-        for i in range(a.shape[1]):
-            nan |= a_rows[i, p] != a_rows[i, p]
-        for i in range(b.shape[1]):
-            nan |= b_rows[i, p] != b_rows[i, p]
-        if nan:
+    if u == 4:
+        _centroids4(w, nan, vals, below, b0, shift, nb, n, tab, fallback, out)
+    else:
+        _centroids(w, nan, vals, below, b0, shift, nb, n, tab, fallback, out)
+
+
+@numba.njit(inline="always")
+def _centroids4(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
+                below: NDArray[np.int32], b0: int, shift: int, nb: int, n: int,
+                tab: FloatArray, fallback: float,
+                out: FloatArray) -> None:  # pragma: no cover - compiled
+    """`_centroids` for four sets: a five-comparator sorting network, all in registers."""
+    for p in range(w.shape[1]):
+        if nan[p]:
             out[p] = np.nan
             continue
-        # descending, ties in set order (np.argsort(-w, kind="stable")): each set's place
-        for s in range(u):
-            place = 0
-            for t in range(u):
-                place += w[t] > w[s] or (w[t] == w[s] and t < s)
-            idx[place] = s
-        # queries: S_j at w_(j) (j < u) and at w_(j+1) (j < u - 1); envelope row mask - 1
-        mask = 0
-        for j in range(u):
-            mask |= 1 << idx[j]
-            c[j] = w[idx[j]]
-            env[j] = mask - 1
-            if j < u - 1:
-                c[u + j] = w[idx[j + 1]]
-                env[u + j] = mask - 1
-        for q in range(2 * u - 1):
-            cq = c[q]
-            e = env[q]
-            bits[0] = cq + 0.0  # -0.0 -> +0.0, as SortedRows.rank
-            bucket = ((bits_i[0] - b0) >> shift) + 1
-            if bucket < 0:
-                bucket = 0
-            elif bucket > nb - 1:
-                bucket = nb - 1
-            at = e * (nb + 1) + bucket
-            lo = np.int64(below[at])
-            hi = np.int64(below[at + 1])
-            base = e * (n + 1)
-            size = hi - lo
-            while size > 1:  # a fuller bucket (few): halve it down to one value
-                half = size >> 1
-                if vals[base + lo + half] < cq:
-                    lo += half
-                size -= half
-            lo += vals[base + lo] < cq  # (an empty bucket: the next value, >= cq)
-            t = base + lo
-            area_h[q] = tab[t, 0] + cq * tab[t, 2]
-            moment_h[q] = tab[t, 1] + cq * tab[t, 3]
-        # LayerCake._sum_layers, in its order
+        a0, a1, a2, a3 = w[0, p], w[1, p], w[2, p], w[3, p]
+        i0, i1, i2, i3 = 1, 2, 4, 8  # each set's bit
+        if a1 > a0:
+            a0, a1, i0, i1 = a1, a0, i1, i0
+        if a3 > a2:
+            a2, a3, i2, i3 = a3, a2, i3, i2
+        if a2 > a0:
+            a0, a2, i0, i2 = a2, a0, i2, i0
+        if a3 > a1:
+            a1, a3, i1, i3 = a3, a1, i3, i1
+        if a2 > a1:
+            a1, a2, i1, i2 = a2, a1, i2, i1
+        e0 = i0 - 1
+        e1 = (i0 | i1) - 1
+        e2 = (i0 | i1 | i2) - 1
+        ha, hm = _h(e0, a0, vals, below, b0, shift, nb, n, tab)
+        la, lm = _h(e0, a1, vals, below, b0, shift, nb, n, tab)
+        area, moment = ha - la, hm - lm
+        ha, hm = _h(e1, a1, vals, below, b0, shift, nb, n, tab)
+        la, lm = _h(e1, a2, vals, below, b0, shift, nb, n, tab)
+        area, moment = area + (ha - la), moment + (hm - lm)
+        ha, hm = _h(e2, a2, vals, below, b0, shift, nb, n, tab)
+        la, lm = _h(e2, a3, vals, below, b0, shift, nb, n, tab)
+        area, moment = area + (ha - la), moment + (hm - lm)
+        ha, hm = _h(14, a3, vals, below, b0, shift, nb, n, tab)
+        area, moment = area + ha, moment + hm
+        out[p] = moment / area if area != 0.0 else fallback
+
+
+@numba.njit(inline="always")
+def _centroids(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
+               below: NDArray[np.int32], b0: int, shift: int, nb: int, n: int,
+               tab: FloatArray, fallback: float,
+               out: FloatArray) -> None:  # pragma: no cover - compiled
+    """Per point: the (u, k) strengths w sorted descending, then `LayerCake._sum_layers`
+    over the 2u − 1 queries, in its order."""
+    u, k = w.shape
+    ws = np.empty(u)
+    ms = np.empty(u, dtype=np.int64)
+    for p in range(k):
+        if nan[p]:
+            out[p] = np.nan
+            continue
+        for s in range(u):  # insertion sort, descending
+            v = w[s, p]
+            j = s
+            while j > 0 and ws[j - 1] < v:
+                ws[j] = ws[j - 1]
+                ms[j] = ms[j - 1]
+                j -= 1
+            ws[j] = v
+            ms[j] = 1 << s
+        mask = ms[0]
+        ha, hm = _h(mask - 1, ws[0], vals, below, b0, shift, nb, n, tab)
+        area = moment = 0.0
+        for j in range(1, u):
+            la, lm = _h(mask - 1, ws[j], vals, below, b0, shift, nb, n, tab)
+            if j == 1:
+                area, moment = ha - la, hm - lm
+            else:
+                area, moment = area + (ha - la), moment + (hm - lm)
+            mask |= ms[j]
+            ha, hm = _h(mask - 1, ws[j], vals, below, b0, shift, nb, n, tab)
         if u == 1:
-            area, moment = area_h[0], moment_h[0]
+            area, moment = ha, hm
         else:
-            area = area_h[0] - area_h[u]
-            moment = moment_h[0] - moment_h[u]
-            for j in range(1, u - 1):
-                area = area + (area_h[j] - area_h[u + j])
-                moment = moment + (moment_h[j] - moment_h[u + j])
-            area = area + area_h[u - 1]
-            moment = moment + moment_h[u - 1]
+            area, moment = area + ha, moment + hm
         out[p] = moment / area if area != 0.0 else fallback

@@ -22,6 +22,11 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
+#: `LayerCake.build`'s tables by their inputs, most recently used last
+_BUILT: dict[tuple[object, ...], LayerCake] = {}
+_BUILT_MAX = 16
+
+
 class SortedRows:
     """rank(row, c) = the number of values of a sorted row below c, exactly, for many queries
     at once: ``np.searchsorted`` without its binary search.
@@ -177,10 +182,32 @@ class LayerCake:
 
     @classmethod
     def build(cls, mu: FloatArray, weights: FloatArray) -> LayerCake | None:
+        """The tables for output sets `mu` (u, N) and weights (N, 2), None beyond the
+        budget. Equal inputs give the same (read-only) object: controllers with the same
+        output sets (the paper's two) share their tables, one copy in the cache for both."""
         u, n = mu.shape
         if ((1 << u) - 1) * (n + 1) > cls.MAX_ENTRIES:
             return None
-        return cls(mu, weights)
+        mu = np.ascontiguousarray(mu, dtype=np.float64)
+        weights = np.ascontiguousarray(weights, dtype=np.float64)
+        key = (mu.shape, mu.tobytes(), weights.tobytes())
+        cake = _BUILT.pop(key, None)
+        if cake is None:
+            cake = cls(mu, weights)
+            cake._freeze()
+            if len(_BUILT) >= _BUILT_MAX:
+                del _BUILT[next(iter(_BUILT))]  # the least recently built or used
+        _BUILT[key] = cake
+        return cake
+
+    def _freeze(self) -> None:
+        for name in self.__slots__:
+            value = getattr(self, name, None)
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+        for value in self._rank.tables:
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
 
     def area_moment(self, w: FloatArray) -> FloatArray:
         """(2, k) area and moment for (k, u) set strengths w in [0, 1]."""

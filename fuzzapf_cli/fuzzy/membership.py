@@ -193,8 +193,8 @@ class Memberships:
     the wrapped distance to the mean), so it repeats every period.
     """
 
-    __slots__ = ("_groups", "_half", "_hi", "_inv_period", "_lo", "_n", "_one", "_period",
-                 "_top")
+    __slots__ = ("_gauss", "_groups", "_half", "_hi", "_inv_period", "_lo", "_n", "_one",
+                 "_period", "_top", "key")
 
     def __init__(self, universe: tuple[float, float], period: float | None,
                  sets: Sequence[tuple[str, Sequence[float]]]) -> None:
@@ -208,12 +208,20 @@ class Memberships:
         for i, (kind, _) in enumerate(sets):
             by_kind.setdefault(kind, []).append(i)
         groups = []
+        gauss: dict[int, tuple[float, float]] = {}
         for kind, idx in by_kind.items():
             params = np.array([list(sets[i][1]) for i in idx], dtype=np.float64).T.copy()
             centre = np.array([SHAPES[kind].centre(sets[i][1]) for i in idx])
             groups.append(_group(kind, np.array(idx, dtype=np.intp), params, centre,
                                  self._period))
+            if kind == "gaussmf":
+                gauss.update(zip(idx, zip(params[1].tolist(), _gauss_coef(params[0]).tolist(),
+                                          strict=True), strict=True))
         self._groups = tuple(groups)
+        self._gauss = gauss
+        #: equal for variables whose memberships are equal functions of the input
+        self.key = (self._lo, self._hi, self._period,
+                    tuple((k, tuple(map(float, p))) for k, p in sets))
         # one shape, sets in order: its function gives the whole table
         self._one = (groups[0][1] if len(groups) == 1
                      and bool((groups[0][0] == np.arange(self._n)).all()) else None)
@@ -226,6 +234,24 @@ class Memberships:
         if len(x) != 1 or not self._lo <= x.item() <= self._top:
             return self._wrap(x)
         return x
+
+    @property
+    def size(self) -> int:
+        """The number of sets."""
+        return self._n
+
+    @property
+    def bounds(self) -> tuple[float, float, float]:
+        """(lo, hi, period): clipped to [lo, hi], or with period > 0 wrapped into
+        [lo, hi = lo + period] (period 0: not periodic)."""
+        if self._period is None:
+            return self._lo, self._hi, 0.0
+        return self._lo, self._top, self._period
+
+    def gauss_sets(self) -> dict[int, tuple[float, float]]:
+        """{set index: (mean, −1/2σ²)} of the Gaussian sets: membership exp((x − mean)²·coef)
+        of the prepared x (periodic: the distance wrapped by rint, as `_group` does)."""
+        return dict(self._gauss)
 
     def _wrap(self, x: FloatArray) -> FloatArray:
         """x reduced once into [lo, lo + period], so every set sees the same reduced input
@@ -254,6 +280,10 @@ class Memberships:
         return out
 
 
+def _gauss_coef(sigma: FloatArray) -> FloatArray:
+    return -0.5 / sigma**2
+
+
 def _group(kind: str, idx: NDArray[np.intp], params: FloatArray, centre: FloatArray,
            period: float | None) -> tuple[NDArray[np.intp], Callable[[FloatArray], FloatArray]]:
     """(set indices, f(xc) -> (k, len(idx))) for the sets of one shape."""
@@ -261,7 +291,7 @@ def _group(kind: str, idx: NDArray[np.intp], params: FloatArray, centre: FloatAr
         a.setflags(write=False)
     if kind == "gaussmf":
         mean = params[1].copy()
-        k = -0.5 / params[0] ** 2
+        k = _gauss_coef(params[0])
         # exp((x − c)² · (−1/2σ²)); in place: the same operations in the same order as the
         # expression, fewer temporaries (a lockstep batch is thousands of points)
         if period is None:

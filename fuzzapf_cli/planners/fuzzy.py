@@ -4,10 +4,11 @@ two Mamdani controllers, per obstacle and step."""
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 
-from ..fuzzy import shared_evaluators
+from ..fuzzy import Controller, Joint, shared_evaluators
 from .apf import APF_CHANNELS, fuzzy_inputs, reference_direction
 from .improved import ImprovedPlanner
 from .registry import register
@@ -53,6 +54,12 @@ class FuzzyPlanner(ImprovedPlanner):
         d, theta, dv = fuzzy_inputs(w, rho * self.cfg.length_unit, h)
         near = active & (rho < w.rho0)
         many = w.x.ndim > 1
+        if many:
+            joint = _joint(self.eta_ctl, self.k_v_ctl)
+            if joint is not None and joint.ready():
+                both = near.all() or np.array_equal(near, active)  # one point set for both
+                if both:
+                    return _joint_where(joint, active, (d, theta, dv))
         return (self._where(self.eta_ctl, near, d, theta, many),
                 self._where(self.k_v_ctl, active, dv, theta, many))
 
@@ -66,3 +73,27 @@ class FuzzyPlanner(ImprovedPlanner):
         if mask.any():
             out[mask] = ctl.evaluate(x1[mask], x2[mask], compiled=many)
         return out
+
+
+@lru_cache(maxsize=8)
+def _joint(eta: object, k_v: object) -> Joint | None:
+    """Both controllers through the compiled kernel in one call, θ's memberships computed
+    once (η takes (d, θ), K'_v (ΔV, θ)); None where either is not of the kernel's kind (e.g.
+    a lookup table)."""
+    ctls = (eta, k_v)
+    if not all(isinstance(c, Controller) and c._compiled is not None for c in ctls):
+        return None
+    return Joint(ctls, uses=((0, 1), (2, 1)))  # type: ignore[arg-type]
+
+
+def _joint_where(joint: Joint, mask: np.ndarray, inputs: tuple[np.ndarray, ...],
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """`FuzzyPlanner._where` for both controllers of `joint` with one mask."""
+    if mask.all():
+        outs = joint([x.ravel() for x in inputs])
+        return outs[0].reshape(mask.shape), outs[1].reshape(mask.shape)
+    res = (np.zeros(mask.shape), np.zeros(mask.shape))
+    if mask.any():
+        for r, o in zip(res, joint([x[mask] for x in inputs]), strict=True):
+            r[mask] = o
+    return res
