@@ -307,9 +307,9 @@ def trace(run: Run, width: int = 60, traces: Traces | None = None) -> Table:
     if traces is None:
         if run.record is None:
             raise ValueError("a streamed run's trace needs its Traces")
-        from .planners import declared
+        from .log import recorded_planner
 
-        rows = list(_trace_rows(run.record, declared(run.planner)))
+        rows = list(_trace_rows(run.record, recorded_planner(run)))
         n = len(run.record)
         t_end = float(run.record.t[-1]) if n else 0.0
         ranges = []

@@ -151,6 +151,33 @@ def test_unknown_planner_exits_2_listing_the_choices(cli: Callable) -> None:
     assert "Traceback" not in result.stdout + result.stderr
 
 
+@pytest.mark.parametrize("name", ["fuzy", "fuzzy+teleport", "teleport+wall_follow"])
+def test_unknown_planner_is_worded_as_the_registry_everywhere(cli: Callable,
+                                                              tmp_path: Path,
+                                                              name: str) -> None:
+    """run, compare, a scenario's planner.kind and a sweep's planners: one message, the
+    registry's `unknown_planner` (run and compare had a wording of their own)."""
+    from fuzzapf_cli.planners.registry import unknown_planner
+
+    message = unknown_planner(name)
+    assert message is not None
+    for args in (("run", FAST, "--planner", name, "--no-log"), ("compare", name, "vs", "fuzzy")):
+        result = cli(*args)
+        assert result.exit_code == 2, args
+        assert f"error: {message}" in result.stderr, args
+    scn = tmp_path / "s.yaml"
+    scn.write_text(f"robot: {{start: [0, 0]}}\ngoal: {{position: [5, 5]}}\n"
+                   f"planner: {{kind: {name}}}\n")
+    sweep = tmp_path / "w.yaml"
+    sweep.write_text(f"base: {FAST}\nepisodes: 2\nplanners: [{name}]\n")
+    # planner.kind names no variant (an escape is planner.escape)
+    for args, said in ((("validate", scn), unknown_planner(name, variants=False)),
+                       (("sweep", sweep), message)):
+        result = cli(*args)
+        assert result.exit_code == 2, args
+        assert str(said) in result.stdout + result.stderr, args
+
+
 def test_out_and_no_log_together_exit_2(cli: Callable, tmp_path: Path) -> None:
     result = cli("run", FAST, "--out", tmp_path / "x.mcap", "--no-log")
     assert result.exit_code == 2

@@ -139,6 +139,62 @@ def test_an_entry_point_planner_runs_in_run_compare_log_report_and_plot(cautious
     assert "cautious η per obstacle (bold: robot within ρ0)" in titles
 
 
+def test_a_log_of_a_planner_not_installed_shows_what_it_recorded(cautious, tmp_path):
+    """A log written by a plugin planner, read where the plugin is not installed: the report
+    traces |F_total| (not the commanded speed) and the channels the planner declared, the
+    plot has the forces panel and its channel panels, from what the log recorded."""
+    from rich.console import Console
+
+    from fuzzapf_cli.log import recorded_planner, write_run
+    from fuzzapf_cli.planners import declared
+    from fuzzapf_cli.planners.base import Planner
+    from fuzzapf_cli.report import trace
+
+    scn = load_scenario(resolve_scenario("fig4_goal_near_obstacle"))
+    log = tmp_path / "c.mcap"
+    write_run(simulate(scn, cautious), log)
+    registry.PLANNERS.pop(cautious)  # (discovered already: it stays unregistered)
+    assert declared(cautious) is Planner
+    logged = read_log(log)
+    cls = recorded_planner(logged)
+    assert cls.records_forces() and cls.colour == "#7b3294"
+    assert [c.name for c in cls.channels] == ["f_att", "f_rep", "eta", "k_v_rep", "d", "theta",
+                                             "dv", "depth"]
+    console = Console(width=120, record=True)
+    console.print(trace(logged))
+    text = console.export_text()
+    assert "|F_total|" in text and "|v| commanded" not in text
+    assert "max cautious η" in text and "max depth" in text
+    titles = [a.get_title(loc="left") for a in path_figure([logged]).axes]
+    assert any(t.startswith("forces on the robot") for t in titles), titles
+    assert "depth per obstacle (bold: robot within ρ0)" in titles
+    assert "cautious η per obstacle (bold: robot within ρ0)" in titles
+
+
+def test_an_older_log_of_a_planner_not_installed_shows_its_arrays(cautious, tmp_path):
+    """A log without the planner's declarations (written before they were logged): the
+    channel fields and own channels its record holds, unlabelled."""
+    from mcap.reader import make_reader
+
+    from fuzzapf_cli.log import LogSource, recorded_planner, write_run
+
+    scn = load_scenario(resolve_scenario("fig4_goal_near_obstacle"))
+    log = tmp_path / "c.mcap"
+    write_run(simulate(scn, cautious), log)
+    registry.PLANNERS.pop(cautious)
+    logged = read_log(log)
+    with log.open("rb") as f:
+        meta = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    del meta["fuzzapf"]["planner_declares"]
+    source = logged.source
+    assert isinstance(source, LogSource)
+    logged.source = LogSource(source.path, source.scenario_name, source.scenario_yaml, meta,
+                              source.topics)
+    cls = recorded_planner(logged)
+    assert cls.records_forces()
+    assert "depth" in [c.name for c in cls.channels]
+
+
 # --------------------------------------------------------------------------- a new shape
 
 

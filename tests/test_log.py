@@ -811,9 +811,8 @@ def test_bulk_messages_write_the_librarys_bytes(batches: list[list[tuple[int, in
 
     from mcap.writer import CompressionType, IndexType
 
-    from fuzzapf_cli.log.container import _BULK, LogWriter
-
-    assert _BULK  # else the test below compares the fallback with itself
+    from fuzzapf_cli.log import container
+    from fuzzapf_cli.log.container import LogWriter
 
     def write(bulk: bool) -> bytes:
         out = io.BytesIO()
@@ -835,7 +834,38 @@ def test_bulk_messages_write_the_librarys_bytes(batches: list[list[tuple[int, in
         w.finish()
         return out.getvalue()
 
-    assert write(True) == write(False)
+    bulk = write(True)
+    # checked on the first block written; else the test compares the fallback with itself
+    assert container._BULK or not any(batches)
+    assert bulk == write(False)
+
+
+def test_bulk_state_is_checked_once_when_a_log_is_first_written() -> None:
+    """Importing the log container builds no mcap Writer (it used to build a throwaway one
+    at import, to probe the library's private state); the first block written checks it."""
+    import subprocess
+    import sys
+
+    code = """if True:
+        import io
+        import mcap.writer
+        built = []
+        init = mcap.writer.Writer.__init__
+        def counting(self, *a, **k):
+            built.append(1)
+            init(self, *a, **k)
+        mcap.writer.Writer.__init__ = counting
+        from fuzzapf_cli.log import container
+        assert not built and container._BULK is None, (built, container._BULK)
+        w = container.new_writer(io.BytesIO())
+        w.start(profile="", library="test")
+        sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
+        c = w.register_channel(topic="/a", message_encoding="json", schema_id=sid)
+        w.add_messages([c] * 2, [1, 2], [b"x", b"y"], [0, 1])
+        assert container._BULK is True and built == [1], (built, container._BULK)
+    """
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
 
 
 def test_bulk_messages_fallback_writes_the_same_bytes(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -248,18 +248,30 @@ def test_plot_from_a_log_file(tmp_path: Path) -> None:
     _image(plot.plot_runs([loaded], tmp_path / "from_log.png"))
 
 
-def test_a_log_of_a_planner_not_registered_here_plots_without_its_channels(
+def test_a_log_of_a_planner_not_registered_here_plots_what_it_recorded(
         tmp_path: Path) -> None:
-    """A plugin planner's log read where the plugin is not installed: the planner declares
-    nothing here (planners.declared), so the figure has the path and clearance, and the
-    forces panel says why it is empty instead of drawing an empty axes."""
+    """A plugin planner's log read where the plugin is not installed (the planner declares
+    nothing here, planners.declared): the figure shows what the log recorded (its forces and
+    gains: `log.recorded_planner`), and where it recorded neither forces nor a commanded
+    speed the forces panel says why it is empty instead of drawing an empty axes."""
     import dataclasses
 
     from fuzzapf_cli.log import write_run
 
-    run = simulate(load_scenario(resolve_scenario("fig4_goal_near_obstacle")), "fuzzy")
+    scn = load_scenario(resolve_scenario("fig4_goal_near_obstacle"))
+    run = simulate(scn, "fuzzy")
     write_run(dataclasses.replace(run, planner="ghost"), tmp_path / "ghost.mcap")
     fig = plot.path_figure([plot.load_for_plot(tmp_path / "ghost.mcap")])
+    titles = [a.get_title(loc="left") for a in fig.axes]
+    assert any(t.startswith("forces on the robot") for t in titles), titles
+    assert "η per obstacle (bold: robot within ρ0)" in titles
+    # a planner that records no forces, and here no commanded velocity either
+    bare = simulate(scn, "dwa")
+    assert bare.record is not None and bare.record.f_att is None
+    bare = dataclasses.replace(bare, planner="ghost",
+                               record=dataclasses.replace(bare.record, channels={}))
+    write_run(bare, tmp_path / "bare.mcap")
+    fig = plot.path_figure([plot.load_for_plot(tmp_path / "bare.mcap")])
     texts = [t.get_text() for a in fig.axes for t in a.texts]
     why = "\n(ghost is not a planner registered here)"
     assert f"no forces or commanded speed recorded{why}" in texts

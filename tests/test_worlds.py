@@ -321,7 +321,7 @@ def test_escape_variants_in_compare_and_the_scenario_key(cli) -> None:
 def test_unknown_strategies_are_refused(cli) -> None:
     result = cli("run", "u_trap", "--planner", "fuzzy+teleport", "--no-log")
     assert result.exit_code == 2
-    assert "unknown escape strategy 'teleport'" in result.stdout + result.stderr
+    assert "unknown planner 'fuzzy+teleport'" in result.stdout + result.stderr
     with pytest.raises(ScenarioError, match=r"planner\.escape: must be one of none"):
         parse_scenario(ROBOT_GOAL + "planner: {escape: teleport}\n", "s.yaml")
     with pytest.raises(ScenarioError, match="unknown planner 'fuzzy\\+teleport'"):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 import os
 import warnings
 from collections.abc import Callable
@@ -49,29 +48,22 @@ _VS = {"vs", "vs.", "versus"}
 
 
 def _check_planner(spec: str) -> str:
-    """`spec` if it names a registered planner, optionally with a reading (`fuzzy@robust`),
-    else a UserError listing the choices."""
-    from ..planners import planner_names
-    from ..planners.registry import split_variant
-    from ..scenario import READING_NAMES, bundled_scenarios, split_planner
+    """`spec` if it names a registered planner or escape variant (PLANNER+STRATEGY),
+    optionally with a reading (`fuzzy@robust`), else a UserError with the registry's message
+    (`unknown_planner`: the one wording of planner.kind, `expect:` keys and sweeps)."""
+    from ..planners.registry import unknown_planner
+    from ..scenario import bundled_scenarios, split_planner
 
     try:
         name, _ = split_planner(spec)
-        name, _ = split_variant(name)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    known = planner_names()
-    if name in known:
+    problem = unknown_planner(name)
+    if problem is None:
         return spec
-    hint = ""
     if name in bundled_scenarios() or name.endswith((".yaml", ".yml")):
-        hint = f" ({name!r} looks like a scenario: pass it with --scenario)"
-    else:
-        close = difflib.get_close_matches(name, known, n=1)
-        if close:
-            hint = f" (did you mean {close[0]!r}?)"
-    raise UserError(f"unknown planner {name!r}{hint}; choose one of: {', '.join(known)} "
-                    f"(optionally with a reading: NAME@{'|'.join(READING_NAMES)})")
+        problem += f" ({name!r} looks like a scenario: pass it with --scenario)"
+    raise UserError(problem)
 
 
 def _source(ref: str) -> str:

@@ -22,7 +22,7 @@ section "Run logs (MCAP) and Foxglove" shows how to open it in Foxglove):
 | `/summary`    | fuzzapf.Summary          | once, at the last step: the metrics          |
 
 plus a metadata record `fuzzapf` (scenario, planner, tool version, outcome, layout
-parameters), a metadata record `scenario` and an attachment `scenario.yaml` holding the
+parameters, what the planner declares: `planner_declares`), a metadata record `scenario` and an attachment `scenario.yaml` holding the
 resolved scenario (every default filled in) as YAML.
 
 Every Record field lives in exactly one flat topic (`FIELD_TOPICS`), so `read_log` can rebuild
@@ -33,7 +33,7 @@ header's library string is ours, JSON keys are sorted, nothing reads the wall cl
 
 from __future__ import annotations
 
-from .reader import LogSource, read_log, summarize_log
+from .reader import LogSource, read_log, recorded_planner, summarize_log
 from .scene import force_arrow_scale
 from .topics import (
     BLOCK,
@@ -69,6 +69,7 @@ __all__ = [
     "force_arrow_scale",
     "path_steps",
     "read_log",
+    "recorded_planner",
     "scenario_yaml",
     "schema_bytes",
     "summarize_log",

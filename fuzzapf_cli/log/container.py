@@ -10,8 +10,8 @@ the file is byte for byte the one `add_message` for each message would write (a 
 the two paths to the same bytes across chunk boundaries).
 
 The bulk path reaches into the library's private state (its chunk builder and statistics).
-A library version without them (`_BULK` false) falls back to `add_message` per message:
-slower, the same bytes.
+A library version without them (`_BULK` false, found on the first block written) falls back
+to `add_message` per message: slower, the same bytes.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ class LogWriter(Writer):
         datas[i], times[i], sequences[i])` for each."""
         n = len(datas)
         builder = getattr(self, "_Writer__chunk_builder", None)
-        if not _BULK or builder is None or not n:
+        if builder is None or not n or not _bulk_state(self, builder):
             for c, t, d, s in zip(channels, times, datas, sequences, strict=True):
                 self.add_message(c, t, d, t, s)
             return
@@ -109,20 +109,21 @@ class LogWriter(Writer):
             i = j
 
 
-def _has_bulk_state() -> bool:
-    """Whether this mcap version keeps the private state `add_messages` fills."""
-    import io
-
-    w = Writer(io.BytesIO())
-    builder = getattr(w, "_Writer__chunk_builder", None)
-    return (hasattr(w, "_Writer__statistics") and hasattr(w, "_Writer__chunk_size")
-            and hasattr(w, "_Writer__finalize_chunk") and builder is not None
-            and all(hasattr(builder, a) for a in ("record_writer", "message_indices",
-                                                  "num_messages", "message_start_time",
-                                                  "message_end_time", "count")))
+#: whether this mcap version keeps the private state `add_messages` fills: None until the
+#: first block of messages is written (checked then, once, on that writer: not at import,
+#: which `fuzzapf --help` and every command that writes no log pay for)
+_BULK: bool | None = None
 
 
-_BULK = _has_bulk_state()
+def _bulk_state(w: Writer, builder: Any) -> bool:
+    global _BULK
+    if _BULK is None:
+        _BULK = (hasattr(w, "_Writer__statistics") and hasattr(w, "_Writer__chunk_size")
+                 and hasattr(w, "_Writer__finalize_chunk")
+                 and all(hasattr(builder, a) for a in ("record_writer", "message_indices",
+                                                       "num_messages", "message_start_time",
+                                                       "message_end_time", "count")))
+    return _BULK
 
 
 def new_writer(out: Any) -> LogWriter:

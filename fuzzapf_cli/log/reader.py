@@ -9,7 +9,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import zstandard
@@ -29,6 +29,9 @@ from .topics import (
     Kind,
     LogError,
 )
+
+if TYPE_CHECKING:
+    from ..planners import Planner
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,6 +195,47 @@ def _rebuild(kind: Kind, values: list[Any], n: int, k: int) -> np.ndarray:
         return np.array([[(e["x"], e["y"]) for e in v] for v in values],
                         dtype=np.float64).reshape(n, k, 2)
     return np.array(values, dtype=np.float64).reshape(n, k)
+
+
+def recorded_planner(run: Run) -> type[Planner]:
+    """The planner class whose declarations the plot and the report follow for `run`: its
+    registered class (`planners.declared`); for a log of a planner not registered here (a
+    plugin not installed) a stand-in declaring what the log recorded: the channels the
+    writer's planner declared (`planner_declares`) that the record holds, or, in a log
+    without them, the channel fields and own channels the record holds — so recorded forces
+    still get the forces panel and the |F_total| trace, not the commanded-speed fallback."""
+    from ..planners import Channel, Planner, declared
+
+    cls = declared(run.planner)
+    source, rec = run.source, run.record
+    if cls is not Planner or not isinstance(source, LogSource) or rec is None:
+        return cls
+    ours = source.metadata.get("fuzzapf", {})
+    try:
+        said = json.loads(ours.get("planner_declares") or "{}")
+        channels = [Channel(**c) for c in said.get("channels", [])]
+    except (ValueError, TypeError, AttributeError):
+        said, channels = {}, []
+    if not channels:  # an older log: what its arrays are (the channel fields: as APF's)
+        from ..planners.apf import APF_CHANNELS
+
+        channels = [c for c in APF_CHANNELS if c.name in CHANNEL_FIELDS]
+        try:
+            own = [tuple(c) for c in json.loads(ours.get("planner_channels") or "[]")]
+        except (ValueError, TypeError):
+            own = []
+        channels += [Channel(name, "step" if kind in ("scalar", "vec") else "obstacle",
+                             vector=kind in ("vec", "vecs"))
+                     for name, _, _, kind in own]
+    held = tuple(c for c in channels if _holds(rec, c.name))
+    colour = said.get("colour") if isinstance(said.get("colour"), str) else None
+    return type(f"Logged[{run.planner}]", (Planner,),
+                {"name": run.planner, "channels": held, "colour": colour})
+
+
+def _holds(rec: Record, name: str) -> bool:
+    a = rec.channel(name)
+    return a is not None and bool(np.isfinite(a).any() or not a.size)
 
 
 def read_log(path: str | Path) -> Run:

@@ -92,6 +92,18 @@ def planner_columns(run: Run, record: Record | None = None
     return out
 
 
+def declaration(planner: str) -> str:
+    """The JSON of what the planner class of `planner` declares for the plot and the report
+    (`planners.declared`): its colour and its channels (`log.recorded_planner` reads it)."""
+    from dataclasses import asdict
+
+    from ..planners import declared
+
+    cls = declared(planner)
+    return json.dumps({"colour": cls.colour, "channels": [asdict(c) for c in cls.channels]},
+                      sort_keys=True)
+
+
 def _flat_template(columns: list[tuple[str, Kind, np.ndarray]], numbers: Numbers
                    ) -> Template:
     tpl = Template(numbers)
@@ -176,6 +188,9 @@ def _write(run: Run, out: Any, chunks: Iterable[Record], n: int,
         # Record fields this planner does not have (None), and its own channels
         "absent_fields": ",".join(f for f in Record.FIELDS if getattr(first, f) is None),
         "planner_channels": json.dumps([list(c) for c in extra]),
+        # what the planner declares (its channels' labels, panels, traces; its colour), so a
+        # reader without the planner installed still shows the log as its planner would
+        "planner_declares": declaration(run.planner),
     })
     writer.add_metadata("scenario", {"name": name, "yaml": text})
     writer.add_attachment(create_time=0, log_time=0, name="scenario.yaml",

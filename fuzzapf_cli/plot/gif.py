@@ -17,7 +17,6 @@ if TYPE_CHECKING:  # matplotlib is optional: only the type checker imports it up
 
 from ..engine import Run
 from ..io_safety import atomic_path
-from ..planners import declared
 from .canvas import new_figure, require_mpl
 from .declutter import place_legends, planned_legend
 from .layout import (
@@ -128,7 +127,9 @@ def animate_runs(runs: Sequence[Run], out: Path, *, stride: int = 1,
         ax.add_patch(body)
         robots.append((run, trail, dot, body))
     # a planner without recorded forces (one that commands a velocity): its command only
-    forced = [declared(run.planner).records_forces() for run in runs]
+    from ..log import recorded_planner  # (mcap: imported only where a figure is drawn)
+
+    forced = [recorded_planner(run).records_forces() for run in runs]
 
     arrow_cols = (["#1a9850", "#d73027", "#222222"] if single else list(colours))
     quiver = ax.quiver(np.zeros(len(arrow_cols)), np.zeros(len(arrow_cols)),

@@ -26,8 +26,10 @@ from .style import COLLISION_COLOUR, FORCE_SERIES, OBSTACLE_GREY, OBSTACLE_STYLE
 def panel_forces(ax: Axes, runs: Sequence[Run], colours: Sequence[str]) -> None:
     from matplotlib.lines import Line2D
 
+    from ..log import recorded_planner  # (mcap: imported only where a figure is drawn)
+
     pairs = [(r, c) for r, c in zip(runs, colours, strict=True)
-             if declared(r.planner).records_forces()]
+             if recorded_planner(r).records_forces()]
     if not pairs:  # only planners that command a velocity: no forces to show
         panel_commanded_speed(ax, runs, colours)
         return
@@ -214,7 +216,9 @@ def panel_channels(runs: Sequence[Run]) -> list[Any]:
     """The channels the `gains` row shows: the per-obstacle ones the first run's planner
     marks for a panel (APF planners: η and K'_v), then, up to two, the per-step ones it
     marks for the trace; none for a planner not registered here."""
-    channels = declared(runs[0].planner).channels
+    from ..log import recorded_planner
+
+    channels = recorded_planner(runs[0]).channels
     rec = runs[0].record
     shown = [c for c in channels if c.panel and c.per == "obstacle"
              and rec.channel(c.name) is not None]
