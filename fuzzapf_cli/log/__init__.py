@@ -22,8 +22,9 @@ section "Run logs (MCAP) and Foxglove" shows how to open it in Foxglove):
 | `/summary`    | fuzzapf.Summary          | once, at the last step: the metrics          |
 
 plus a metadata record `fuzzapf` (scenario, planner, tool version, outcome, layout
-parameters, what the planner declares: `planner_declares`), a metadata record `scenario` and an attachment `scenario.yaml` holding the
-resolved scenario (every default filled in) as YAML.
+parameters, what the planner declares: `planner_declares`), a metadata record `scenario`
+and an attachment `scenario.yaml` holding the resolved scenario (every default filled in)
+as YAML.
 
 Every Record field lives in exactly one flat topic (`FIELD_TOPICS`), so `read_log` can rebuild
 the engine's arrays exactly: JSON numbers are written with `float.__repr__`, which round-trips.
