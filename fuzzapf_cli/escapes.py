@@ -14,8 +14,10 @@ are in force-law units; `rho`, `n_hat`, `rho0` are per obstacle, (k,) and (k, 2)
 Every direction passes the guard (`safe_direction`) before the robot moves: the direction
 nearest the strategy's whose step moves the robot into no body within its influence — per
 body, not only the nearest one, checked on the step itself (the swept clearance of the
-world's shapes), so a corner of two walls, a concave polygon or a map (one body, many
-walls) cannot ratchet the robot into a wall. A strategy says how close it may come back
+world's shapes along the displacement the robot's kinematic model will make of the
+direction, which lags it under an acceleration limit or on a differential drive), so a
+corner of two walls, a concave polygon or a map (one body, many walls) cannot ratchet the
+robot into a wall. A strategy says how close it may come back
 (`Escape.guard`).
 """
 
@@ -33,6 +35,9 @@ from .registry import Registry
 FloatArray = NDArray[np.float64]
 #: the swept clearance of a step: displacements (m, 2) -> the smallest ρ along each (m, k)
 Sweep = Callable[[FloatArray], FloatArray]
+#: the robot's step for each of m candidate directions (m, 2) -> its displacements (m, 2):
+#: what its kinematic model makes of the direction (`kinematics.Drive.displacement`)
+Move = Callable[[FloatArray], FloatArray]
 #: how often one episode may engage an escape before it is stuck for good
 MAX_ENGAGEMENTS = 5
 
@@ -66,12 +71,16 @@ GUARD_BATCH = 24
 
 
 def safe_direction(want: FloatArray, rho: FloatArray, n_hat: FloatArray, rho0: FloatArray,
-                   sweep: Sweep, step: float, floor: float | None = None
+                   sweep: Sweep, step: float | Move, floor: float | None = None
                    ) -> FloatArray | None:
-    """The unit direction nearest `want` (largest cosine) whose step of length `step`
-    moves the robot into no body within its influence, or None when there is none.
+    """The unit direction nearest `want` (largest cosine) whose step moves the robot into
+    no body within its influence, or None when there is none.
 
-    A direction is safe when along its step (`sweep`: the smallest ρ per body on the way)
+    `step` is the step the robot takes for a direction: a `Move` (directions -> the
+    displacements the robot's kinematic model will actually make of them: under an
+    acceleration limit, or on a differential drive, not along the direction), or a length
+    (the step is the direction times it: a robot that goes where it is pointed). A
+    direction is safe when along its step (`sweep`: the smallest ρ per body on the way)
     every body with ρ < ρ0 stays at least min(ρ, `floor`) away (no `floor`: ρ, its
     clearance now, so no step comes closer to it; a floor lets a strategy come back as
     close as the floor) and every other body stays clear (ρ > 0). Tried: `want`, its
@@ -92,9 +101,16 @@ def safe_direction(want: FloatArray, rho: FloatArray, n_hat: FloatArray, rho0: F
                            np.stack([np.cos(ang), np.sin(ang)], axis=-1)])
     dirs = dirs[np.hypot(dirs[:, 0], dirs[:, 1]) > 0.0]
     keep = rho if floor is None else np.minimum(rho, floor)
-    tol = 1e-9 * (1.0 + float(np.abs(rho[np.isfinite(rho)]).max(initial=0.0)) + step)
+    scale = 1.0 + float(np.abs(rho[np.isfinite(rho)]).max(initial=0.0))
+    move: Move = step if callable(step) else (lambda d: d * step)  # type: ignore[operator]
+
+    def passes(d: FloatArray) -> FloatArray:
+        disp = move(d)
+        reach = float(np.hypot(disp[:, 0], disp[:, 1]).max(initial=0.0))
+        return _passes(sweep(disp), near, keep, 1e-9 * (scale + reach))
+
     # the wanted direction alone first: the guard passes it on most steps
-    if _passes(sweep(dirs[:1] * step), near, keep, tol)[0]:
+    if passes(dirs[:1])[0]:
         return dirs[0]
     # then the others, nearest first, a batch at a time (a sweep's cost is mostly per
     # call): the first batch with a safe direction holds the nearest one, and the stable
@@ -103,7 +119,7 @@ def safe_direction(want: FloatArray, rho: FloatArray, n_hat: FloatArray, rho0: F
     order = np.argsort(-cos, kind="stable")
     order = order[order != 0]
     for idx in (order[:GUARD_BATCH], order[GUARD_BATCH:]):
-        good = idx[_passes(sweep(dirs[idx] * step), near, keep, tol)] if idx.size else idx
+        good = idx[passes(dirs[idx])] if idx.size else idx
         if good.size:
             return dirs[good[int(np.argmax(cos[good]))]]
     return None
@@ -145,9 +161,10 @@ class Escape:
 
     def steer(self, x: FloatArray, goal: FloatArray, rho: FloatArray, n_hat: FloatArray,
               rho0: FloatArray, toward: Callable[[FloatArray], FloatArray], sweep: Sweep,
-              step: float) -> FloatArray | None:
+              step: float | Move) -> FloatArray | None:
         """The engine's call each step: `command`, through the guard (`safe_direction`
-        for a step of length `step`); None hands back, also when no direction is safe."""
+        for the step `step` the robot takes); None hands back, also when no direction is
+        safe."""
         d = self.command(x, goal, rho, n_hat, rho0, toward)
         if d is None or not len(rho):
             return d

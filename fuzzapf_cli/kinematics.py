@@ -156,8 +156,20 @@ class Drive:
         raise NotImplementedError
 
     def command(self, total: FloatArray, f_mag: FloatArray | float, v: FloatArray,
-                dt: float, commanded: bool = False) -> FloatArray:
-        """`commanded`: `total` is a velocity the planner wants (orca, dwa), not a force."""
+                dt: float, commanded: bool | NDArray[np.bool_] = False) -> FloatArray:
+        """`commanded`: `total` is a velocity the planner wants (orca, dwa), not a force;
+        for all rows, or per row (E,) (an escaping episode of a batch steers by a
+        direction while the others take their planner's velocity)."""
+        raise NotImplementedError
+
+    def displacement(self, row: int, total: FloatArray, v: FloatArray, dt: float
+                     ) -> FloatArray:
+        """The step (m, 2) the robot of episode row `row` would take if the coming step's
+        resultant were each of the m rows of `total` (m, 2), each with its own magnitude
+        (a force, not a commanded velocity: what an escape strategy hands the engine):
+        `command`'s velocity for it times dt, by the same arithmetic on that row, so the
+        step the robot then takes is this one bit for bit. `v` (E, 2) is the robot's
+        velocity now. Nothing is committed (the escape guard asks it about candidates)."""
         raise NotImplementedError
 
     def advance(self) -> None:
@@ -179,6 +191,41 @@ def _column(num: FloatArray | float, den: FloatArray | float) -> FloatArray | fl
     """num / den per episode, shaped to scale the episodes' rows of an (E, 2) array."""
     q = num / den
     return q if isinstance(q, float) else q[:, None]
+
+
+def _per_row(commanded: bool | NDArray[np.bool_]) -> bool | NDArray[np.bool_]:
+    """A per-row `commanded` mask (E,) that is all one value as that bool (the one path)."""
+    if isinstance(commanded, np.ndarray):
+        if commanded.all():
+            return True
+        if not commanded.any():
+            return False
+    return commanded
+
+
+def _hypot_rows(a: FloatArray) -> FloatArray:
+    """|a| of each row of a (m, 2), numpy's hypot as the engine's `_norms`."""
+    return np.hypot(a[:, 0], a[:, 1])
+
+
+def accel_limited(v_new: FloatArray, v: FloatArray, limit: FloatArray | float,
+                  max_speed: FloatArray | float | None) -> FloatArray:
+    """The point robot's new velocity (m, 2) under its acceleration limit: the change from
+    `v` limited to |Δv| ≤ `limit` (max_accel·dt), then the speed capped at `max_speed`
+    (None: no cap); limits per row (m,) or one for all."""
+    dv = v_new - v
+    dv_norm = _hypot_rows(dv)
+    over = dv_norm > limit
+    if over.any():
+        scale = limit / np.where(over, dv_norm, 1.0)
+        v_new = np.where(over[:, None], v + dv * scale[:, None], v_new)
+    if max_speed is not None:
+        v_norm = _hypot_rows(v_new)
+        fast = v_norm > max_speed
+        if fast.any():
+            scale = max_speed / np.where(fast, v_norm, 1.0)
+            v_new = np.where(fast[:, None], v_new * scale[:, None], v_new)
+    return v_new
 
 
 @MODELS.register("point")
@@ -209,29 +256,28 @@ class PointDrive(Drive):
         self.window_s = window_s
 
     def command(self, total: FloatArray, f_mag: FloatArray | float, v: FloatArray,
-                dt: float, commanded: bool = False) -> FloatArray:
-        if commanded:  # the planner's velocity as it is (the record keeps `total`)
+                dt: float, commanded: bool | NDArray[np.bool_] = False) -> FloatArray:
+        commanded = _per_row(commanded)
+        if commanded is True:  # the planner's velocity as it is (the record keeps `total`)
             v_new = total.copy()
         else:
             v_new = total * _column(self.speed_one if isinstance(f_mag, float) else self.speed,
                                     f_mag)
+            if commanded is not False:  # these rows' planner commands a velocity
+                v_new = np.where(commanded[:, None], total, v_new)
         if self.accel is None:
             return v_new
-        v_new = v_new.reshape(v.shape)  # one episode's resultant comes without its axis
-        dv = v_new - v
-        dv_norm = np.hypot(dv[:, 0], dv[:, 1])
-        limit = self.accel * dt
-        over = dv_norm > limit
-        if over.any():
-            scale = limit / np.where(over, dv_norm, 1.0)
-            v_new = np.where(over[:, None], v + dv * scale[:, None], v_new)
-        if self.max_speed is not None:
-            v_norm = np.hypot(v_new[:, 0], v_new[:, 1])
-            fast = v_norm > self.max_speed
-            if fast.any():
-                scale = self.max_speed / np.where(fast, v_norm, 1.0)
-                v_new = np.where(fast[:, None], v_new * scale[:, None], v_new)
-        return v_new
+        # one episode's resultant comes without its axis
+        return accel_limited(v_new.reshape(v.shape), v, self.accel * dt, self.max_speed)
+
+    def displacement(self, row: int, total: FloatArray, v: FloatArray, dt: float
+                     ) -> FloatArray:
+        v_new = total * (self.speed[row] / _hypot_rows(total))[:, None]
+        if self.accel is not None:
+            cap = None if self.max_speed is None else self.max_speed[row]
+            v_new = accel_limited(v_new, np.broadcast_to(v[row], total.shape),
+                                  self.accel[row] * dt, cap)
+        return v_new * dt  # type: ignore[no-any-return]
 
     def take(self, keep: NDArray[np.bool_]) -> None:
         self.episodes = self.episodes[keep]
@@ -292,23 +338,56 @@ class DiffDrive(Drive):
         self._twist = (lin, omega)
 
     def command(self, total: FloatArray, f_mag: FloatArray | float, v: FloatArray,
-                dt: float, commanded: bool = False) -> FloatArray:
+                dt: float, commanded: bool | NDArray[np.bool_] = False) -> FloatArray:
         total = total.reshape(v.shape)  # one episode's resultant comes without its axis
         twist, self._twist = self._twist, None
-        if commanded and twist is not None:
-            v_star, w_star = twist
-        else:
-            # a commanded velocity (orca, dwa on the point's terms) steers the same way, at
-            # most at its own speed
-            cap = (np.minimum(self.v_cap, np.hypot(total[:, 0], total[:, 1])) if commanded
-                   else self.v_cap)
-            v_star, w_star = heading_control(total, self.heading, self.k_heading,
-                                             self.max_omega, cap)
-        lin = rate_limit(v_star, self.lin, self.max_accel, dt)
-        omega = rate_limit(w_star, self.omega, self.max_alpha, dt)
-        h, vel = unicycle_step(self.heading, lin, omega, dt)
+        commanded = _per_row(commanded)
+        # a commanded velocity (orca, dwa on the point's terms) steers the same way, at most
+        # at its own speed
+        cap = self.v_cap
+        if commanded is not False:
+            cap = np.minimum(cap, _hypot_rows(total))
+            if commanded is not True:
+                cap = np.where(commanded, cap, self.v_cap)
+        lin, omega, h, vel = self._law(
+            total, self.heading, self.k_heading, self.max_omega, cap, self.lin, self.omega,
+            self.max_accel, self.max_alpha, dt,
+            None if twist is None or commanded is False else (twist, commanded))
         self._next = (h[:, 0], lin, omega)
         return vel[:, 0]
+
+    def displacement(self, row: int, total: FloatArray, v: FloatArray, dt: float
+                     ) -> FloatArray:
+        m = len(total)
+
+        def at(a: FloatArray | None) -> FloatArray | None:
+            return None if a is None else np.broadcast_to(a[row], (m,))
+
+        vel = self._law(total, at(self.heading), at(self.k_heading), at(self.max_omega),
+                        at(self.v_cap), at(self.lin), at(self.omega), at(self.max_accel),
+                        at(self.max_alpha), dt, None)[3]
+        return vel[:, 0] * dt  # type: ignore[no-any-return]
+
+    @staticmethod
+    def _law(total: FloatArray, heading: FloatArray, k_heading: FloatArray,
+             max_omega: FloatArray, cap: FloatArray, lin0: FloatArray, omega0: FloatArray,
+             max_accel: FloatArray | None, max_alpha: FloatArray | None, dt: float,
+             twist: tuple[tuple[FloatArray, FloatArray], bool | NDArray[np.bool_]] | None
+             ) -> tuple[FloatArray, ...]:
+        """The model's step for each row: (v*, ω*) from `heading_control` (or the
+        requested twist, on the rows it applies to), rate-limited, then `unicycle_step`;
+        `command` and `displacement` both take it, so they agree bit for bit."""
+        if twist is not None and twist[1] is True:
+            v_star, w_star = twist[0]
+        else:
+            v_star, w_star = heading_control(total, heading, k_heading, max_omega, cap)
+            if twist is not None:
+                (v_tw, w_tw), rows = twist
+                v_star, w_star = np.where(rows, v_tw, v_star), np.where(rows, w_tw, w_star)
+        lin = rate_limit(v_star, lin0, max_accel, dt)
+        omega = rate_limit(w_star, omega0, max_alpha, dt)
+        h, vel = unicycle_step(heading, lin, omega, dt)
+        return lin, omega, h, vel
 
     def advance(self) -> None:
         assert self._next is not None

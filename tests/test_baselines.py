@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from fuzzapf_cli.engine import motion_of, simulate, simulate_lockstep
 from fuzzapf_cli.errors import FuzzapfError
 from fuzzapf_cli.geometry import Disc
+from fuzzapf_cli.kinematics import wrap_angle
 from fuzzapf_cli.planners import World, make_planner
 from fuzzapf_cli.planners.dwa import choose, dynamic_window, unit_disc_grid
 from fuzzapf_cli.scenario import Scenario, bundled_scenarios, load_scenario
@@ -255,6 +256,29 @@ def test_baselines_are_batch_invariant_bit_for_bit(planner):
                 np.testing.assert_array_equal(getattr(run.record, name), want, err_msg=name)
             for name, want in alone.record.channels.items():
                 np.testing.assert_array_equal(run.record.channels[name], want, err_msg=name)
+
+
+@pytest.mark.parametrize("planner", ["orca+wall_follow", "dwa+wall_follow"])
+def test_baselines_with_an_escape_in_lockstep_equal_each_episode_alone(planner):
+    """One episode of the batch is stuck in a box and escapes (its strategy's direction is
+    no velocity command) while the other passes a wall below it: the other still takes its
+    planner's velocity as commanded. The engine used to treat every row's resultant as a
+    force as soon as any row escaped, rescaling the second one's velocity."""
+    def scn(goal: list[float], wall: list[list[float]]) -> Scenario:
+        return Scenario.model_validate({
+            "robot": {"start": [0, 0], "velocity": [0.5, 0]}, "goal": {"position": goal},
+            "sim": {"max_steps": 400},
+            "obstacles": [{"polyline": wall},
+                          {"position": [40, 1], "velocity": [-0.3, 0], "radius": 0.5}]})
+
+    scns = [scn([30, 0], [[12, -6], [16, -6], [16, 6], [12, 6]]),
+            scn([90, 0], [[12, -26], [16, -26], [16, -20], [12, -20]])]
+    p = make_planner(scns[0].planner, planner)
+    for one, run in zip(scns, simulate_lockstep(scns, p), strict=True):
+        alone = simulate(one, p)
+        assert run.metrics == alone.metrics
+        np.testing.assert_array_equal(run.record.robot, alone.record.robot)
+    assert simulate(scns[0], p).metrics.steps > 100  # it escaped while the other drove
 
 
 def test_metrics_only_runs_keep_nothing_for_a_record():
@@ -518,6 +542,37 @@ def _twists(run) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-de
     v = run.record.robot_vel[1:]
     dt = run.scenario.sim.dt
     return np.hypot(v[:, 0], v[:, 1]), wrap_angle(np.diff(run.record.heading)) / dt
+
+
+@settings(max_examples=100, deadline=None)
+@given(heading=st.floats(-math.pi, math.pi), v=st.floats(0.0, 2.0), w=st.floats(-1.5, 1.5),
+       dt=st.sampled_from([0.1, 0.25, 0.5, 1.0]), steps=st.integers(1, 50))
+def test_dwa_rollout_is_the_engines_unicycle_step_held(heading, v, w, dt, steps):
+    """DWA predicts a (v, ω) sample by `kinematics.unicycle_step` (`dwa.arcs`), the one
+    unicycle step the engine takes: its first step is the engine's step for that command
+    bit for bit, and its N steps are where the engine would take the robot holding the
+    command (the heading turned in closed form, φ + ω·j·dt: within rounding of turning
+    step by step)."""
+    from fuzzapf_cli.kinematics import MODELS, DiffDriveConfig, DriveInputs
+    from fuzzapf_cli.planners.dwa import arcs
+
+    cfg = DiffDriveConfig(model="diff_drive", max_v=2.0, max_omega=1.5, heading=heading)
+    drive = MODELS["diff_drive"](DriveInputs(
+        cfgs=[cfg], m=np.ones(1), speed=np.ones(1), cap=np.array([math.inf]), accel=None,
+        v0=np.zeros((1, 2)), toward_goal=np.zeros(1), window_s=np.ones(1)))
+    h, step, before = arcs(drive.heading, np.array([[v]]), np.array([[w]]), dt, steps)
+    x = np.zeros(2)
+    for j in range(steps):
+        drive.request_twist(np.array([v]), np.array([w]))
+        disp = drive.command(np.zeros((1, 2)), 0.0, np.zeros((1, 2)), dt, True)[0] * dt
+        drive.advance()
+        if j == 0:
+            np.testing.assert_array_equal(disp, step[0, 0, 0])
+            assert drive.heading[0] == h[0, 0, 0]
+        np.testing.assert_allclose(before[0, 0, j], x, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(step[0, 0, j], disp, rtol=0, atol=1e-12)
+        assert abs(wrap_angle(h[0, 0, j] - drive.heading[0])) < 1e-12
+        x = x + disp
 
 
 def test_dwa_searches_v_omega_within_the_diff_drive_limits():

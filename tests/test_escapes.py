@@ -15,6 +15,7 @@ from fuzzapf_cli.engine import simulate
 from fuzzapf_cli.geometry import base as gb
 from fuzzapf_cli.geometry import grid as gg
 from fuzzapf_cli.geometry import polygon as gp
+from fuzzapf_cli.kinematics import MODELS, DiffDriveConfig, DriveInputs, PointConfig
 from fuzzapf_cli.scenario import bundled_scenarios, load_scenario, parse_scenario
 
 RADIUS = 0.3  # the robot's
@@ -42,6 +43,19 @@ def _corner(kind: str, opening: float, turn: float) -> gb.Shape:
     return gg.Grid.from_cells(cells, res, (-8.0, -8.0), unknown_occupied=False)
 
 
+def _inside(shape: gb.Shape, opening: float, turn: float, depth: float, across: float
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A point in the wedge of `_corner` (depth 0..1 from 0.5 to 4 units out, across −1..1
+    from one wall to the other): the robot's position relative to each body, ρ, n̂."""
+    r = 0.5 + 3.5 * depth
+    a = turn + across * opening / 2
+    x = r * np.array([math.cos(a), math.sin(a)])
+    k = len(shape)
+    rel = np.broadcast_to(x, (k, 2)) - np.zeros((k, 2))
+    rho, n_hat = shape.distance(rel, RADIUS)
+    return rel, rho, n_hat
+
+
 def _sweep(shape: gb.Shape, rel: np.ndarray) -> escapes.Sweep:
     def sweep(disp: np.ndarray) -> np.ndarray:
         m = len(disp)
@@ -65,14 +79,10 @@ def test_an_escape_step_never_moves_into_a_body_within_its_influence(
     along the step (checked on 65 samples of the step, not by the swept gap the guard
     used), so it never reaches the contact margin ρ = 0."""
     shape = _corner(kind, opening, turn)
-    r = 0.5 + 3.5 * depth
-    a = turn + across * opening / 2
-    x = r * np.array([math.cos(a), math.sin(a)])
-    k = len(shape)
-    rel = np.broadcast_to(x, (k, 2)) - np.zeros((k, 2))
-    rho, n_hat = shape.distance(rel, RADIUS)
+    rel, rho, n_hat = _inside(shape, opening, turn, depth, across)
     if not rho.min() > 0.05:
         return  # not a free position
+    k = len(shape)
     r0 = np.full(k, rho0)
     u = escapes.safe_direction(np.array([math.cos(want), math.sin(want)]), rho, n_hat, r0,
                                _sweep(shape, rel), step, floor)
@@ -86,6 +96,92 @@ def test_an_escape_step_never_moves_into_a_body_within_its_influence(
     near = rho < r0
     assert (along[:, near] >= keep[near] - tol).all()
     assert (along > 0.0).all()
+
+
+def _drive(robot: str, v0: np.ndarray, speed: float, accel: float, heading: float,
+           omega: float, max_omega: float):  # type: ignore[no-untyped-def]
+    """One episode's kinematic model (force-law units = scenario units here): a point robot
+    with max_accel, or a differential drive with its turn rate already `omega`."""
+    if robot == "diff_drive":
+        cfg: PointConfig | DiffDriveConfig = DiffDriveConfig(
+            model="diff_drive", max_omega=max_omega, max_accel=accel, max_alpha=2 * accel,
+            heading=heading)
+    else:
+        cfg = PointConfig()
+    drive = MODELS[robot](DriveInputs(
+        cfgs=[cfg], m=np.ones(1), speed=np.array([speed]), cap=np.array([math.inf]),
+        accel=None if robot == "diff_drive" else np.array([accel]), v0=v0[None],
+        toward_goal=np.zeros(1), window_s=np.array([10.0])))
+    if robot == "diff_drive":
+        drive.omega = np.array([omega])
+    return drive
+
+
+@settings(max_examples=150, deadline=None)
+@given(kind=st.sampled_from(["segments", "polyline", "map"]),
+       robot=st.sampled_from(["diff_drive", "point"]),
+       opening=st.floats(0.35, 2.8), turn=st.floats(-math.pi, math.pi),
+       depth=st.floats(0.0, 1.0), across=st.floats(-1.0, 1.0),
+       want=st.floats(-math.pi, math.pi), rho0=st.floats(0.5, 4.0),
+       speed=st.floats(0.1, 0.6), dt=st.floats(0.2, 1.0), accel=st.floats(0.02, 0.5),
+       v_dir=st.floats(-math.pi, math.pi), v_frac=st.floats(0.0, 1.0),
+       omega=st.floats(-0.5, 0.5), max_omega=st.floats(0.2, 2.0),
+       floor=st.one_of(st.none(), st.floats(0.0, 2.0)))
+def test_an_escape_step_of_a_lagging_robot_keeps_the_guards_promise(
+        kind, robot, opening, turn, depth, across, want, rho0, speed, dt, accel, v_dir,
+        v_frac, omega, max_omega, floor) -> None:
+    """With an acceleration limit, or on a differential drive, the robot's step is not
+    the commanded direction times its length: the guard checks the step the kinematic
+    model makes of each direction (`Drive.displacement`). In a random corner, from a
+    random state (velocity, heading, turn rate): the step the model then takes for the
+    guard's direction is the one the guard checked, bit for bit, and all along it (65
+    samples) every body within ρ0 stays at least min(its clearance, the floor) away."""
+    shape = _corner(kind, opening, turn)
+    rel, rho, n_hat = _inside(shape, opening, turn, depth, across)
+    if not rho.min() > 0.05:
+        return  # not a free position
+    k = len(shape)
+    v0 = v_frac * speed * np.array([math.cos(v_dir), math.sin(v_dir)])
+    drive = _drive(robot, v0, speed, accel, v_dir, omega, max_omega)
+    v = drive.v0.copy()
+
+    def move(d: np.ndarray) -> np.ndarray:
+        return drive.displacement(0, d, v, dt)  # type: ignore[no-any-return]
+
+    r0 = np.full(k, rho0)
+    u = escapes.safe_direction(np.array([math.cos(want), math.sin(want)]), rho, n_hat, r0,
+                               _sweep(shape, rel), move, floor)
+    if u is None:
+        return  # hands back to the planner
+    # the engine's step: the direction as one episode's resultant, |u| its magnitude
+    step = drive.command(u.copy(), float(np.hypot(*u.tolist())), v, dt)[0] * dt
+    np.testing.assert_array_equal(step, move(u[None])[0])
+    t = np.linspace(0.0, 1.0, 65)[:, None, None]
+    along, _ = shape.clearance(rel[None] + t * step, RADIUS)
+    keep = rho if floor is None else np.minimum(rho, floor)
+    near = rho < r0
+    assert (along[:, near] >= keep[near] - 1e-6).all()
+    assert (along > 0.0).all()
+
+
+def test_a_lagging_robot_is_guarded_by_its_step_not_by_its_command() -> None:
+    """An acceleration-limited robot running at a wall: along the wall is safe for a robot
+    that goes where it is pointed, but this one's step (its velocity changes by at most
+    max_accel·dt) still closes in. The guard on the command (a length) let that through;
+    on the step it refuses every direction, and the strategy hands back."""
+    wall = gp.Polygon.from_vertices(np.array([[-5.0, 0.0], [5.0, 0.0]]), False)
+    rel = np.array([[0.0, 1.0]])  # 1 unit above the wall, running straight down at it
+    rho, n_hat = wall.distance(rel, RADIUS)
+    drive = _drive("point", np.array([0.0, -0.5]), 0.5, 0.05, 0.0, 0.0, 1.0)
+    v, dt = drive.v0.copy(), 1.0
+    along_wall = np.array([1.0, 0.0])
+    sweep = _sweep(wall, rel)
+    u = escapes.safe_direction(along_wall, rho, n_hat, np.full(1, 3.0), sweep, 0.5 * dt)
+    assert u is not None and np.allclose(u, along_wall)  # the command looks safe
+    step = drive.command(u.copy(), 1.0, v, dt)[0] * dt
+    assert wall.distance(rel + step, RADIUS)[0][0] < rho[0] - 0.3  # the step is not
+    assert escapes.safe_direction(along_wall, rho, n_hat, np.full(1, 3.0), sweep,
+                                  lambda d: drive.displacement(0, d, v, dt)) is None
 
 
 def test_the_nearest_normal_alone_ratchets_into_a_corner() -> None:

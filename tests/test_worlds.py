@@ -343,7 +343,9 @@ DIFF_DRIVE = "kinematics: {model: diff_drive, max_omega: 0.3, max_accel: 0.25}"
 
 @pytest.mark.parametrize(("name", "robot", "want"), [
     ("u_trap", "robot: {start: [0, 0], velocity: [0.5, 0.0], radius: 0.5}",
-     {"fuzzy": "stuck", "fuzzy+wall_follow": "reached", "fuzzy+virtual_goal": "reached"}),
+     # virtual_goal reached it only while the guard checked the command, not the step:
+     # 20 of its steps came closer to the U than the guard promised (by up to 0.07)
+     {"fuzzy": "stuck", "fuzzy+wall_follow": "reached", "fuzzy+virtual_goal": "stuck"}),
     ("dead_end_map", "robot: {start: [15, 30], velocity: [0.5, 0.0], radius: 1.5}",
      {"fuzzy": "stuck", "fuzzy+wall_follow": "reached"}),
 ])

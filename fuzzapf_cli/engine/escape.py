@@ -5,8 +5,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..escapes import MAX_ENGAGEMENTS, Escape, Sweep, make_escape
 from ..planners import Planner
@@ -28,6 +30,14 @@ class _EscapeState:
         self.seeds = [s.sim.seed for s in scenarios]
         self.active: dict[int, Escape] = {}  # episode -> its engagement in force
         self.count: dict[int, int] = {}
+
+    def commanded(self, commanded: bool, live: IntArray) -> bool | NDArray[np.bool_]:
+        """Which rows' resultant is a velocity the planner commands (`commanded`, the
+        planner's kind) for phase 2: not an escaping episode's, which is the strategy's
+        direction; per row (E,) when only some of a batch escape."""
+        if not commanded or not self.active:
+            return commanded
+        return ~np.isin(live, list(self.active))
 
     def _row(self, live: IntArray, e: int) -> int:
         return int(np.flatnonzero(live == e)[0])
@@ -111,8 +121,9 @@ class _EscapeState:
                 goals[row] = g
                 return planner.resultant(replace(w, goal=goals))[0][row]  # type: ignore[arg-type]
 
+            # the guard checks the step the kinematic model will make of each direction
             d = esc.steer(x, goal, rho, n_hat, rho0, toward, self._sweep(eps, s, row),
-                          float(eps.drive.v_max[row]) * eps.dt)
+                          partial(eps.drive.displacement, row, v=s.v, dt=eps.dt))
             if d is None:
                 del self.active[e]
             elif eps.one is not None:  # one episode: the resultant has no episode axis

@@ -40,7 +40,7 @@ def forces(planner: Planner, eps: Episodes, s: State
 
 
 def velocity_limits(eps: Episodes, s: State, total: FloatArray, f_mag: FloatArray | float,
-                    commanded: bool = False) -> FloatArray:
+                    commanded: bool | NDArray[np.bool_] = False) -> FloatArray:
     """Phase 2: the robot's velocity for the coming step, as its kinematic model makes it
     from the resultant (`kinematics.Drive.command`; docs/model.md, "Kinematics"), or from
     the velocity the planner `commanded` (`Planner.commands`)."""

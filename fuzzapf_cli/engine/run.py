@@ -211,7 +211,7 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
             total = escapes.steer(planner, eps, s, live, total)
             f_mag = _norms(total)
         # an escape strategy steers by a direction, whatever the planner commands
-        v = velocity_limits(eps, s, total, f_mag, commanded and not escapes.active)  # phase 2
+        v = velocity_limits(eps, s, total, f_mag, escapes.commanded(commanded, live))  # phase 2
         # phase 4 below is only possible where some gap is smaller than how far the bodies
         # move in a step; it needs the step's start, which phase 3 moves on
         sweep_obs, sweep_goal = bool(k) and rmin <= eps.obs_reach, step + 1 >= det.goal_next
