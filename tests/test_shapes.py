@@ -41,24 +41,46 @@ def _inside_brute(p: np.ndarray, v: np.ndarray) -> bool:
 
 def _reference(rel: np.ndarray, a: np.ndarray, b: np.ndarray, closed: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Per-edge squared distances (..., k, E), the signed distance (..., k), the nearest
-    point (..., k, 2) and whether inside (..., k), written the plain way, coordinate by
-    coordinate: the projection t = (p − a)·e/|e|² clamped to the edge, q = a + t·e,
-    |p − q|² (the first of equal ones is the nearest), the even-odd crossing count."""
+    """Per-edge squared distances (..., k, E), the signed distance (..., k), the offset
+    rel − nearest point (..., k, 2) and whether inside (..., k), written the plain way,
+    coordinate by coordinate: w = p − a, the projection t = w·(e/|e|²) clamped to the
+    edge, d = w − t·e, |d|² (the first of equal ones is the nearest), the even-odd
+    crossing count."""
     px, py = rel[..., None, 0], rel[..., None, 1]
     ax, ay, ex, ey = a[..., 0], a[..., 1], b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
     ee = np.maximum(ex * ex + ey * ey, np.finfo(float).tiny)
-    t = np.clip(((px - ax) * ex + (py - ay) * ey) / ee, 0.0, 1.0)
-    qx, qy = ax + t * ex, ay + t * ey
-    d2 = (px - qx) * (px - qx) + (py - qy) * (py - qy)
+    wx, wy = px - ax, py - ay
+    t = np.clip(wx * (ex / ee) + wy * (ey / ee), 0.0, 1.0)
+    dx, dy = wx - t * ex, wy - t * ey
+    d2 = dx * dx + dy * dy
     j = d2.argmin(-1)[..., None]
     near = np.sqrt(np.take_along_axis(d2, j, -1)[..., 0])
-    point = np.stack([np.take_along_axis(qx, j, -1)[..., 0],
-                      np.take_along_axis(qy, j, -1)[..., 0]], -1)
+    off = np.stack([np.take_along_axis(dx, j, -1)[..., 0],
+                    np.take_along_axis(dy, j, -1)[..., 0]], -1)
     straddle = (ay > py) != (b[..., 1] > py)
     x_at = ax + (py - ay) * ex / np.where(straddle, ey, 1.0)
     inside = (np.count_nonzero(straddle & (px < x_at), -1) % 2 == 1) & closed
-    return d2, np.where(inside, -near, near), point, inside
+    return d2, np.where(inside, -near, near), off, inside
+
+
+def _own_reference(rel: np.ndarray, outlines: list[np.ndarray], closed: list[bool],
+                   scales: list[float] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`_reference` for each obstacle on its own edges alone (`edges_of` of that outline,
+    no padding), for one robot (k, 2) or a leading batch of episodes (n, k, 2), episode i's
+    outlines times scales[i]: the signed distance, the offset and whether inside, as the
+    group's padded pass must give them bit for bit."""
+    batch = rel.ndim == 3
+    rows = rel if batch else rel[None]
+    want, off, inside = (np.empty(rows.shape[:-1]), np.empty(rows.shape),
+                         np.empty(rows.shape[:-1], dtype=bool))
+    for i, row in enumerate(rows):
+        f = 1.0 if scales is None else scales[i]
+        for j, (v, c) in enumerate(zip(outlines, closed, strict=True)):
+            a, b = gp.edges_of([v], [c])
+            _, w, o, ins = _reference(row[j:j + 1], a * f, b * f, np.array([c]))
+            want[i, j], off[i, j], inside[i, j] = w[0], o[0], ins[0]
+    return (want, off, inside) if batch else (want[0], off[0], inside[0])
 
 
 @settings(max_examples=60, deadline=None)
@@ -208,11 +230,12 @@ outline = st.lists(st.tuples(st.integers(-6, 6), st.integers(-6, 6)), min_size=2
        st.sampled_from([1, 0.5, 0.25]), st.booleans())
 def test_polygon_distance_is_bit_for_bit_the_plain_reference(shapes, points, step,
                                                              batch) -> None:
-    """Polygon.clearance/gradient/bearing (one batched pass over prepared edges in x/y
-    planes, the inside test only where a point can be inside) give exactly the bits of the
-    plain per-coordinate formulas, on grid points (vertices, edges, ties) and off them, for
-    one robot and for a leading batch of episodes: the same IEEE operations, so ties
-    between equally near edges (symmetric scenes) break the same way."""
+    """Polygon.clearance/gradient/bearing (one batched pass over prepared edges in planes,
+    outlines of different lengths padded to one, the inside test only where a point can be
+    inside) give exactly the bits of the plain per-coordinate formulas on each outline's
+    own edges, on grid points (vertices, edges, ties) and off them, for one robot and for a
+    leading batch of episodes: the same IEEE operations, so ties between equally near edges
+    (symmetric scenes) break the same way, and the padding changes no bit."""
     vs = [np.array(v, dtype=float) * step for v, _ in shapes]
     closed = [c and len(v) >= 3 for (_, c), v in zip(shapes, vs, strict=True)]
     a, b = gp.edges_of(vs, closed)
@@ -224,18 +247,56 @@ def test_polygon_distance_is_bit_for_bit_the_plain_reference(shapes, points, ste
         a, b = np.stack([a, a * 0.5, a]), np.stack([b, b * 0.5, b])
     shape = gp.Polygon(a, b, closed, vs)
     rho, part = shape.clearance(rel, 0.25)
-    _, want, point, inside = _reference(rel, a, b, np.array(closed))
+    want, off, inside = _own_reference(rel, vs, closed, [1.0, 0.5, 1.0] if batch else None)
     assert _bits(rho) == _bits(want - 0.25)
-    off = rel - point
     n_hat = off / np.maximum(np.abs(want), np.finfo(float).tiny)[..., None]
     n_hat = np.where(inside[..., None], -n_hat, n_hat)
     assert _bits(np.ascontiguousarray(shape.gradient(rel, part))) == _bits(n_hat)
-    assert _bits(shape.bearing(rel.copy())) == _bits(point - rel)  # the memo's hit
+    assert _bits(shape.bearing(rel.copy())) == _bits(-off)  # the memo's hit
     shape._memo = None
-    assert _bits(shape.bearing(rel)) == _bits(point - rel)
+    assert _bits(shape.bearing(rel)) == _bits(-off)
     # and beside the exact bits, the meaning: ∂ρ/∂X a unit vector off the boundary
     norm = np.hypot(n_hat[..., 0], n_hat[..., 1])
     assert np.all(np.where(want != 0, np.abs(norm - 1.0) <= 1e-12, norm == 0.0))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(outline, st.booleans()), min_size=2, max_size=5),
+       st.lists(st.tuples(st.integers(-16, 16), st.integers(-16, 16)), min_size=1, max_size=5),
+       st.tuples(st.integers(-16, 16), st.integers(-16, 16)), st.sampled_from([0.0, 0.5]),
+       st.sampled_from([0.5, 0.1, 0.37]))
+def test_a_group_of_outlines_gives_each_outline_its_own_bits(shapes, points, move, r,
+                                                             unit) -> None:
+    """Outlines of different vertex counts (segments, polylines, concave and self-touching
+    polygons, repeated vertices) stacked into one group, the shorter ones padded: every
+    obstacle's ρ, ∂ρ/∂X, bearing, swept gap and first contact are bit for bit those of the
+    same obstacle as a group of its own (no padding), on grids where ties between equally
+    near edges and vertices are the rule (unit 0.5: exact arithmetic; 0.1, 0.37: rounded,
+    where zero-length padding edges at the last vertex differed from the outline's own last
+    edge in the last bits half the time)."""
+    vs = [np.array(v, dtype=float) * unit for v, _ in shapes]
+    closed = [c and len(v) >= 3 for (_, c), v in zip(shapes, vs, strict=True)]
+    group = gp.Polygon(*gp.edges_of(vs, closed), closed, vs)
+    k = len(vs)
+    rel = np.array([points[i % len(points)] for i in range(k)], dtype=float) * (unit / 2)
+    disp = np.broadcast_to(np.array(move, dtype=float) * (unit / 2), rel.shape)
+    rho, part = group.clearance(rel, r)
+    n_hat = group.gradient(rel, part)
+    bearing = group.bearing(rel)
+    gap, frac = group.swept_gap(rel, disp, r)
+    when = group.first_contact(rel, disp, r)
+    for j, (v, c) in enumerate(zip(vs, closed, strict=True)):
+        alone = gp.Polygon.from_vertices(v, c)
+        one, disp1 = rel[j:j + 1], disp[j:j + 1]
+        rho1, part1 = alone.clearance(one, r)
+        assert _bits(rho[j:j + 1]) == _bits(rho1)
+        assert _bits(np.ascontiguousarray(n_hat[j:j + 1])) == _bits(
+            np.ascontiguousarray(alone.gradient(one, part1)))
+        assert _bits(np.ascontiguousarray(bearing[j:j + 1])) == _bits(
+            np.ascontiguousarray(alone.bearing(one)))
+        gap1, frac1 = alone.swept_gap(one, disp1, r)
+        assert _bits(gap[j:j + 1]) == _bits(gap1) and _bits(frac[j:j + 1]) == _bits(frac1)
+        assert _bits(when[j:j + 1]) == _bits(alone.first_contact(one, disp1, r))
 
 
 @settings(max_examples=80, deadline=None)
@@ -398,10 +459,10 @@ def test_polygon_batches_in_blocks_give_the_same_bits(monkeypatch, block) -> Non
     rel[::7] = np.round(rel[::7])  # on vertices and edges too
     shape = gp.Polygon(A, B, CLOSED, SHAPES)
     rho, part = shape.clearance(rel, 0.1)
-    _, want, point, inside = _reference(rel, A, B, np.array(CLOSED))
+    want, off, inside = _own_reference(rel, SHAPES, CLOSED, [1.0] * len(rel))
     assert inside.any()
     assert _bits(rho) == _bits(want - 0.1)
-    n_hat = (rel - point) / np.maximum(np.abs(want), np.finfo(float).tiny)[..., None]
+    n_hat = off / np.maximum(np.abs(want), np.finfo(float).tiny)[..., None]
     n_hat = np.where(inside[..., None], -n_hat, n_hat)
     assert _bits(np.ascontiguousarray(shape.gradient(rel, part))) == _bits(n_hat)
-    assert _bits(np.ascontiguousarray(shape.bearing(rel))) == _bits(point - rel)
+    assert _bits(np.ascontiguousarray(shape.bearing(rel))) == _bits(-off)

@@ -42,7 +42,8 @@ _clip = getattr(getattr(np, "_core", None), "umath", np).clip
 def edges_of(vertices: list[FloatArray], closed: list[bool]) -> tuple[FloatArray, FloatArray]:
     """Edge arrays (k, E, 2) for k vertex lists (each (n, 2), n ≥ 2): consecutive vertices,
     plus last → first for a closed outline; padded with zero-length edges at the last
-    edge's end, so that the start points and the last end are every vertex."""
+    edge's end, so that the start points and the last end are every vertex (`Edges` computes
+    with copies of the last edge in their place, `_repeat_pads`)."""
     starts, ends = [], []
     for v, c in zip(vertices, closed, strict=True):
         v = np.asarray(v, dtype=np.float64)
@@ -90,11 +91,12 @@ class Edges:
     zero-length edge projects to its start), `ce` = e/|e|² (p's projection parameter on an
     edge is (p − a)·ce, 0 at a, 1 at b, for `first_contact`), `n` the unit normals (NaN for
     zero-length edges, which have no line), the vertices `v` (2, ..., k, E + 1) (the start
-    points and the last end point), `by` for the even-odd test, `closed`, and per outline a
-    bound `inner` on how far inside a point can be from the edges."""
+    points and the last end point), `by` for the even-odd test, `closed`, per outline a
+    bound `inner` on how far inside a point can be from the edges, and `real` (..., k, E):
+    the edges that are not copies padding a shorter outline (`_repeat_pads`)."""
 
-    __slots__ = ("a", "back", "by", "ce", "closed", "e", "ee", "inner", "lead", "n", "rows",
-                 "spread", "v")
+    __slots__ = ("a", "a4", "any_closed", "by", "c4", "ce", "closed", "e", "ee", "inner", "lead",
+                 "n", "real", "rows", "spread", "v")
 
     def like(self, p: FloatArray, *planes: FloatArray) -> tuple[FloatArray, ...]:
         """`planes` (each (2, ..., E')) with as many axes as points `p` (2, ..., 1) from
@@ -102,11 +104,12 @@ class Edges:
         extra = p.ndim - self.a.ndim
         if extra <= 0:
             return planes
-        return tuple(x.reshape((2,) + (1,) * extra + x.shape[1:]) for x in planes)
+        return tuple(x.reshape(x.shape[:1] + (1,) * extra + x.shape[1:]) for x in planes)
 
     def __init__(self, a: FloatArray, b: FloatArray, closed: BoolArray) -> None:
         a = np.asarray(a, dtype=np.float64)
         b = np.asarray(b, dtype=np.float64)
+        a, b, self.real = _repeat_pads(a, b)
         e = b - a
         self.a = np.ascontiguousarray(np.moveaxis(a, -1, 0))
         self.e = np.ascontiguousarray(np.moveaxis(e, -1, 0))
@@ -117,17 +120,21 @@ class Edges:
         with np.errstate(divide="ignore", invalid="ignore"):
             length = np.where(raw > 0.0, np.sqrt(raw), np.nan)
             self.n = np.stack([-ey / length, ex / length])
+        # `closest` in four planes (x, x, y, y): the start points and e/|e|², so that one
+        # product and one sum of halves give t in both planes of t·e, and [1:3] is (x, y)
+        self.a4 = np.ascontiguousarray(self.a[[0, 0, 1, 1]])
+        self.c4 = np.ascontiguousarray(self.ce[[0, 0, 1, 1]])
         self.v = np.concatenate([self.a, np.moveaxis(b[..., -1:, :], -1, 0)], axis=-1)
         self.by = np.ascontiguousarray(b[..., 1])
         self.closed = np.asarray(closed, dtype=bool)
+        self.any_closed = bool(self.closed.any())
         # for `closest` with one point per outline: where each plane entry of every edge
         # finds its coordinate in the points' flat array, and each row's first flat index
         self.lead = a.shape[:-2]  # (..., k)
         count, width = int(np.prod(self.lead)), a.shape[-2]
         point = np.repeat(np.arange(count, dtype=np.intp) * 2, width).reshape(a.shape[:-1])
-        self.spread = np.stack([point, point + 1])
+        self.spread = np.stack([point, point, point + 1, point + 1])
         self.rows = _row_starts(self.lead, width)
-        self.back = (*range(1, len(self.lead) + 1), 0)  # (2, ..., k) to (..., k, 2)
         # A point inside an outline (even-odd) at distance d from its edges is the centre of
         # a disc of radius d inside it, so 2d <= the bounding box's smaller side; the margin
         # covers the even-odd test's rounding (relative to the coordinates).
@@ -136,6 +143,23 @@ class Edges:
         size = np.minimum(hi[..., 0] - lo[..., 0], hi[..., 1] - lo[..., 1])
         scale = np.abs(ends).max(axis=(-2, -1))
         self.inner = np.where(self.closed, 0.5 * size + 1e-9 * (1.0 + scale), -np.inf)
+
+
+def _repeat_pads(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """The edges (..., k, E, 2) with the zero-length edges that pad a shorter outline (those
+    after its last edge of nonzero length) replaced by copies of that edge, and the mask
+    (..., k, E) of the edges that are not such copies. A copy computes the same bits as its
+    original and comes after it, so every minimum over the edges (the first of equal ones)
+    is the outline's own, padded or not; the even-odd test counts the originals only."""
+    zero = (a == b).all(axis=-1)
+    width = a.shape[-2]
+    if not width or not zero[..., -1].any():
+        return a, b, np.ones(zero.shape, dtype=bool)
+    last = width - 1 - np.argmin(zero[..., ::-1], axis=-1)  # all zero-length: none padded
+    src = np.minimum(np.arange(width), last[..., None])
+    pick = np.broadcast_to(src[..., None], a.shape)
+    return (np.take_along_axis(a, pick, axis=-2), np.take_along_axis(b, pick, axis=-2),
+            np.arange(width) <= last[..., None])
 
 
 _ROWS: dict[tuple[tuple[int, ...], int], NDArray[np.intp]] = {}
@@ -162,22 +186,20 @@ def _argmin(values: FloatArray) -> NDArray[np.intp]:
 
 
 class Nearest:
-    """What `closest` found: `dist` (..., k) to the nearest boundary point, `off` = rel −
-    that point (..., k, 2), `inside` (..., k) or None when no point can be inside;
-    `point()` the nearest point itself (gathered when asked, or given)."""
+    """What `closest` found: `dist` (..., k) to the nearest boundary point, `inside` (..., k)
+    or None when no point can be inside, and `off()` = rel − that point (..., k, 2)
+    (`off_planes()` the same as planes (2, ..., k))."""
 
-    __slots__ = ("_flat", "_point", "_q", "dist", "inside", "off")
+    __slots__ = ("_off", "dist", "inside")
 
-    def __init__(self, dist: FloatArray, off: FloatArray, inside: BoolArray | None,
-                 q: FloatArray | None, flat: NDArray[np.intp] | None,
-                 point: FloatArray | None = None) -> None:
-        self.dist, self.off, self.inside, self._q, self._flat = dist, off, inside, q, flat
-        self._point = point
+    def __init__(self, dist: FloatArray, inside: BoolArray | None, off: FloatArray) -> None:
+        self.dist, self.inside, self._off = dist, inside, off
 
-    def point(self) -> FloatArray:
-        if self._point is None:
-            self._point = _back(self._q.reshape(2, -1).take(self._flat, axis=1))  # type: ignore[union-attr]
-        return self._point
+    def off_planes(self) -> FloatArray:
+        return self._off
+
+    def off(self) -> FloatArray:
+        return _back(self._off)
 
     def signed(self) -> FloatArray:
         """ρ before the robot's radius: the distance, negative inside."""
@@ -188,66 +210,102 @@ class Nearest:
 #: edge entries (points × edges) per block of a large batch: its temporaries stay in cache
 #: (2,000 robot positions × 80 edges: about 3× faster than in one pass, measured)
 BLOCK = 20_000
+#: one point per outline goes to its edges by a gather: up to this many edge entries in four
+#: planes (fewest calls: one robot, 80 edges 5.6 µs against 6.3 in two planes and 7.5
+#: broadcast), up to 2 × BLOCK in two (10 episodes × 80 edges 12.3 µs against 14.6 and
+#: 14.0), beyond that broadcast in blocks (measured)
+SPREAD = 512
 
 
 def closest(rel: FloatArray, ed: Edges) -> Nearest:
     """The nearest boundary point of each outline to rel (..., k, 2): every edge of every
-    obstacle in one batch (the projection t = (p − a)·e/|e|² clamped to [0, 1], the point
-    a + t·e, d = p − it), the nearest (smallest |d|², the first of equal ones) picked by
+    obstacle in one batch (w = p − a, the projection t = w·e/|e|² clamped to [0, 1], the
+    offset d = w − t·e), the nearest (smallest |d|², the first of equal ones) picked by
     flat index, and the even-odd inside test only where a point can be inside
-    (`Edges.inner`, exact). A large batch of points over leading axes of their own goes
-    in blocks of rows (the same numbers)."""
-    if rel.shape[:-1] == ed.lead:  # one point per outline: a gather beats a broadcast
-        p = rel.take(ed.spread)  # (2, ..., k, E)
-        return _closest(rel, p, ed.a, ed.e, ed, ed.rows)
-    rows = rel.shape[0] if rel.ndim - 1 > len(ed.lead) or ed.lead[:1] == (1,) else 1
+    (`Edges.inner`, exact). A large batch goes in blocks of rows along its first axis (the
+    same numbers: every element sees the same operations whatever the path)."""
     size = rel.size // 2 * ed.a.shape[-1]
-    if rows < 2 or size <= 2 * BLOCK:
-        return _closest_planes(rel, ed)
-    step = max(1, BLOCK * rows // size)
-    parts = [_closest_planes(rel[i:i + step], ed) for i in range(0, rows, step)]
+    if rel.shape[:-1] != ed.lead or size > 2 * BLOCK:
+        sel = _blocks(rel, ed, size)
+    elif size <= SPREAD:  # one point per outline: a gather
+        sel = _spread(rel.take(ed.spread), ed)  # (4, ..., k, E): x, x, y, y
+    else:
+        sel = _two(rel.take(ed.spread[::2]), ed.a, ed.ce, ed.e, ed.rows)  # x, y
+    dist = np.sqrt(sel[2])
     ins = None
-    if any(part.inside is not None for part in parts):
-        ins = np.concatenate([np.zeros(part.dist.shape, dtype=bool) if part.inside is None
-                              else part.inside for part in parts])
-    return Nearest(np.concatenate([part.dist for part in parts]),
-                   np.concatenate([part.off for part in parts]), ins, None, None,
-                   np.concatenate([part.point() for part in parts]))
+    if ed.any_closed:
+        maybe = dist <= ed.inner
+        if np.count_nonzero(maybe):
+            ins = _even_odd(rel[..., 0:1], rel[..., 1:2], ed) & maybe
+    return Nearest(dist, ins, sel[:2])
 
 
-def _closest_planes(rel: FloatArray, ed: Edges) -> Nearest:
-    p = np.ascontiguousarray(_planes(rel, ed))  # (2, ..., k, 1), contiguous
-    a, e = ed.like(p, ed.a, ed.e)
-    return _closest(rel, p, a, e, ed, None)
+def _blocks(rel: FloatArray, ed: Edges, size: int) -> FloatArray:
+    """`_broadcast` over blocks of rel's first axis when the batch is large: the edges'
+    own first axis goes with it when they have one (episodes in lockstep), else they are
+    broadcast (a record's rows against one set of edges)."""
+    lead = ed.lead
+    own = rel.ndim - 1 == len(lead) and lead[:1] == rel.shape[:1] and lead[:1] != (1,)
+    rows = rel.shape[0] if own or rel.ndim - 1 > len(lead) or lead[:1] == (1,) else 1
+    if rows < 2 or size <= 2 * BLOCK:
+        return _broadcast(rel, ed.a, ed.ce, ed.e)
+    step = max(1, BLOCK * rows // size)
+    return np.concatenate([
+        _broadcast(rel[i:i + step], *((x[:, i:i + step] for x in (ed.a, ed.ce, ed.e)) if own
+                                      else (ed.a, ed.ce, ed.e)))
+        for i in range(0, rows, step)], axis=1)
 
 
-def _closest(rel: FloatArray, p: FloatArray, a: FloatArray, e: FloatArray, ed: Edges,
-             rows: NDArray[np.intp] | None) -> Nearest:
-    """`closest` for points p in planes against edges a, e broadcast with them; `rows` the
-    flat index of each row's first edge when p has the edges' shape."""
+def _broadcast(rel: FloatArray, a: FloatArray, ce: FloatArray, e: FloatArray) -> FloatArray:
+    """(dx, dy, |d|²) of each outline's nearest edge (3, ..., k) for points rel (..., k, 2)
+    in two planes against edge planes (2, ..., k, E) broadcast with them (the same
+    operations on every element as `_spread`'s four planes, so the same bits)."""
+    p = _front(rel)[..., None]  # (2, ..., k, 1)
+    extra = p.ndim - a.ndim
+    if extra > 0:  # the points have axes of their own: ones after the edges' plane axis
+        a, ce, e = (x.reshape(x.shape[:1] + (1,) * extra + x.shape[1:]) for x in (a, ce, e))
+    elif extra < 0:
+        p = p.reshape((2,) + (1,) * -extra + p.shape[1:])
+    return _two(p, a, ce, e, None)
+
+
+def _two(p: FloatArray, a: FloatArray, ce: FloatArray, e: FloatArray,
+         rows: NDArray[np.intp] | None) -> FloatArray:
+    """(dx, dy, |d|²) of the nearest edges (3, ..., k) for points p in two planes (2, ...,
+    k, 1 or E) against edge planes broadcast with them; `rows` the flat index of each row's
+    first edge when p has the edges' shape (a gather), else None."""
     w = p - a
-    w *= e
-    t = w[0] + w[1]
-    t /= ed.ee
+    m = w * ce
+    t = m[0] + m[1]  # w·e/|e|²
     _clip(t, 0.0, 1.0, out=t)
-    q = np.multiply(t, e, out=w)
-    q += a
-    d = p - q
-    sq = d * d
-    d2 = sq[0] + sq[1]
+    out = np.empty((3, *w.shape[1:]))  # dx, dy, |d|²
+    d = np.subtract(w, np.multiply(t, e, out=m), out=out[:2])  # w − t·e
+    sq = np.multiply(d, d, out=m)
+    d2 = np.add(sq[0], sq[1], out=out[2])
     if rows is None:
         flat = _argmin(d2)
     else:
         flat = d2.argmin(axis=-1)
         flat += rows
-    dist = np.sqrt(d2.take(flat))
-    off = d.reshape(2, -1).take(flat, axis=1).transpose(ed.back if rows is not None
-                                                       else (*range(1, flat.ndim + 1), 0))
-    ins = None
-    maybe = dist <= ed.inner
-    if np.count_nonzero(maybe):
-        ins = _even_odd(rel[..., 0:1], rel[..., 1:2], ed) & maybe
-    return Nearest(dist, off, ins, q, flat)
+    return out.reshape(3, -1).take(flat, axis=1)
+
+
+def _spread(p: FloatArray, ed: Edges) -> FloatArray:
+    """(dx, dy, |d|²) of each outline's nearest edge (3, ..., k) for one point per outline
+    spread to its edges in four planes (x, x, y, y) against `Edges.a4`, `Edges.c4`: one
+    product and one sum of halves give t in both planes of t·e, with no broadcast (which
+    costs a small batch a third more per call), and one gather takes all three."""
+    w = p - ed.a4  # wx, wx, wy, wy
+    m = w * ed.c4
+    t = m[:2] + m[2:]  # t = w·e/|e|² in both planes
+    _clip(t, 0.0, 1.0, out=t)
+    t *= ed.e  # t·e
+    d = np.subtract(w[1:3], t, out=m[:2])  # (wx, wy) − t·e
+    sq = np.multiply(d, d, out=t)
+    d2 = np.add(sq[0], sq[1], out=m[2])  # m[:3] is dx, dy, |d|²
+    flat = d2.argmin(axis=-1)
+    flat += ed.rows
+    return m[:3].reshape(3, -1).take(flat, axis=1)
 
 
 def _even_odd(px: FloatArray, py: FloatArray, ed: Edges) -> BoolArray:
@@ -255,7 +313,7 @@ def _even_odd(px: FloatArray, py: FloatArray, ed: Edges) -> BoolArray:
     ignoring `closed` (the caller masks open outlines)."""
     ax, ay = ed.a
     ex, ey = ed.e
-    straddle = (ay > py) != (ed.by > py)
+    straddle = ((ay > py) != (ed.by > py)) & ed.real  # a padding copy is not counted
     # x of the edge at the point's height; the division is safe where the edge straddles
     dy = np.where(straddle, ey, 1.0)  # ey = by − ay
     x_at = ax + (py - ay) * ex / dy
@@ -548,13 +606,14 @@ class Polygon(Shape):
         return found.signed() - _inflate(inflate), found
 
     def gradient(self, rel, partial):  # type: ignore[no-untyped-def]
-        n_hat = partial.off / np.maximum(partial.dist, _TINY)[..., None]
-        return n_hat if partial.inside is None else np.where(partial.inside[..., None],
-                                                             -n_hat, n_hat)
+        n_hat = partial.off_planes() / np.maximum(partial.dist, _TINY)  # (2, ..., k)
+        if partial.inside is not None:
+            n_hat = np.where(partial.inside, -n_hat, n_hat)
+        return _back(n_hat)
 
     def bearing(self, rel: FloatArray) -> FloatArray:
-        """From the robot to the nearest boundary point (what θ is measured to)."""
-        return self._nearest(rel).point() - rel
+        """From the robot to the nearest boundary point (what θ is measured to): −off."""
+        return -self._nearest(rel).off()
 
     def swept_gap(self, rel, disp, inflate=0.0, ends=None):  # type: ignore[no-untyped-def]
         return swept_gap(rel, disp, self.edges(), _inflate(inflate), ends)
