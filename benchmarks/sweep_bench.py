@@ -4,10 +4,14 @@
   E episodes × K obstacles at once (no records, no detectors); the lockstep engine's
   episode-steps/s against it, traditional and fuzzy, with every obstacle acting;
 - local parallelism: the same sweep with 2 workers against 1, interleaved, best of --reps
-  after a warm-up, and the CPU seconds each spent (parent and workers): on a machine others
-  load, the wall ratio shows the cores we got, the CPU ratio what parallelism itself costs;
-- Dask: a started 2-worker LocalCluster against 1 local worker (in the same interleaving),
-  and once `--scheduler local` with the cluster's start-up (needs the `dask` extra);
+  after a warm-up, and the CPU seconds per 1,000 rows each spent (parent and workers): on a
+  machine others load, the wall ratio shows the cores we got, the CPU ratio what parallelism
+  itself costs; the machine's own two-process scaling in the same rounds (a pure-Python loop,
+  and two processes each computing all of the sweep's tasks with no pool and no parent);
+- Dask: a started 2-worker cluster as `--scheduler local` starts it, and one at Dask's
+  defaults, against 1 local worker, interleaved round by round, with the CPU seconds of the
+  parent (scheduler, nannies) and of the cluster's workers; once `--scheduler local` with
+  the cluster's start-up (needs the `dask` extra);
 - end to end: N random 10-obstacle worlds × {traditional, fuzzy}: wall time, episode-steps.
 
 Goals (issue 13): lockstep traditional >= 0.5x the floor, fuzzy >= 0.25x, at 1000 episodes x
@@ -21,6 +25,7 @@ in under 20 s on a 2-core machine.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import tempfile
@@ -142,54 +147,152 @@ def machine_scaling(n: int = 3_000_000, reps: int = 3) -> float:
     return 2 * one / two
 
 
+def _cpu() -> tuple[float, float]:
+    """CPU seconds (user + system) of this process and of its finished children."""
+    t = os.times()
+    return t[0] + t[1], t[2] + t[3]
+
+
+def _tasks_alone(plan: Plan, copies: int) -> float:
+    """Wall seconds of `copies` forked processes each computing every task of `plan` (no
+    pool, no results sent, nothing written), started together: the machine's own scaling
+    for this very work, with nothing of the sweep's machinery."""
+    import multiprocessing as mp
+
+    from fuzzapf_cli.sweep.run import all_keys, make_tasks, run_task
+
+    tasks = make_tasks(plan, all_keys(plan))
+
+    def work() -> None:
+        for t in tasks:
+            run_task(plan, t)
+
+    ctx = mp.get_context("fork")
+    procs = [ctx.Process(target=work) for _ in range(copies)]
+    t0 = time.perf_counter()
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join()
+    return time.perf_counter() - t0
+
+
+class Tree:
+    """CPU seconds of this process and of every process below it (Dask's workers are alive
+    across a measurement, so `os.times`' children do not have them): psutil, per pid."""
+
+    def __init__(self) -> None:
+        import psutil
+
+        self.me = psutil.Process()
+        self.start = self._now()
+
+    def _now(self) -> dict[int, float]:
+        import psutil
+
+        out = {}
+        for p in [self.me, *self.me.children(recursive=True)]:
+            with contextlib.suppress(psutil.Error):
+                c = p.cpu_times()
+                out[p.pid] = c.user + c.system
+        return out
+
+    def since(self) -> tuple[float, float]:
+        """(this process, the processes below it alive at both ends) since construction."""
+        now = self._now()
+        me = self.me.pid
+        return (now[me] - self.start[me],
+                sum(now[k] - self.start[k] for k in now if k in self.start and k != me))
+
+
 def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
     """1 worker against 2, interleaved, best of `reps` each, after a warm-up run (first
-    calls: imports, controllers); then a started 2-worker Dask LocalCluster, best of `reps`,
-    against that one-worker figure. The cluster is not alive during the local runs: its
-    scheduler runs in this process, and the one-worker sweep runs in this process too, so
-    sharing it with the scheduler's thread slowed it by up to 2x (and inflated every ratio)."""
+    calls: imports, controllers), with the CPU seconds per 1,000 rows of the parent and of
+    the workers; against them, in the same rounds, what the machine gives: two forked
+    processes each computing all of the sweep's tasks (no pool, no parent) against one.
+
+    Then Dask: each round runs 1 local worker, starts the cluster `--scheduler local` starts
+    (`sweep.run.local_cluster`) and, for reference, one with Dask's default settings, warms
+    each up (fresh worker processes import everything) and times a sweep on it. A cluster is
+    never alive during a local run: its scheduler runs in this process, where the one-worker
+    sweep runs too, and sharing the process with the scheduler's thread slowed it by up to
+    2x (and inflated every ratio)."""
+    n_rows = plan.spec.episodes * len(plan.spec.planners) * len(plan.spec.grid_points)
+    per = 1000 / n_rows
     sweep_rate(plan, d / "warm.csv", workers=1)
     machine = machine_scaling()
-    best: dict[str, tuple[float, float]] = {}
+    best: dict[str, tuple[float, float, float]] = {}
+
+    def keep(label: str, wall: float, parent: float, workers: float) -> None:
+        if wall < best.get(label, (math.inf, 0.0, 0.0))[0]:
+            best[label] = (wall, parent, workers)
 
     def measure(label: str, **kw: object) -> None:
-        rate, _, _, cpu = sweep_rate(plan, d / "p.csv", **kw)
-        if rate > best.get(label, (0.0, 0.0))[0]:
-            best[label] = (rate, cpu)
+        c0 = _cpu()
+        t0 = time.perf_counter()
+        run_sweep(plan, d / "p.csv", **kw)  # type: ignore[arg-type]
+        wall = time.perf_counter() - t0
+        c1 = _cpu()
+        keep(label, wall, c1[0] - c0[0], c1[1] - c0[1])
 
     for _ in range(reps):
         measure("1 worker", workers=1)
         measure("2 workers", workers=2)
-    one, cpu1 = best["1 worker"]
-    two, cpu2 = best["2 workers"]
-    print(f"local: 1 worker {one:,.1f} runs/s, 2 workers {two:,.1f} runs/s = {two / one:.2f}x "
-          f"(goal >= 1.8x; best of {reps}); CPU s 1 worker {cpu1:.2f}, 2 workers (parent + "
-          f"workers) {cpu2:.2f}: parallel overhead {cpu2 / cpu1 - 1:+.0%}")
-    print(f"the machine, same run: 2 processes of a pure-Python loop {machine:.2f}x one (2.0 "
-          "on two idle cores)")
+        keep("alone", _tasks_alone(plan, 1), 0.0, 0.0)
+        keep("two alone", _tasks_alone(plan, 2), 0.0, 0.0)
+    w1, p1, _ = best["1 worker"]
+    w2, p2, k2 = best["2 workers"]
+    wall = w1 / w2
+    cpu1, cpu2 = p1 * per, (p2 + k2) * per
+    control = 2 * best["alone"][0] / best["two alone"][0]
+    print(f"local: 1 worker {n_rows / w1:,.1f} rows/s, 2 workers {n_rows / w2:,.1f} rows/s = "
+          f"{wall:.2f}x wall (goal >= 1.8x; best of {reps}, interleaved); CPU s per 1,000 "
+          f"rows: 1 worker {cpu1:.3f}, 2 workers {cpu2:.3f} (parent {p2 * per:.3f} + workers "
+          f"{k2 * per:.3f}) = {cpu2 / cpu1:.3f}x CPU (parallel overhead {cpu2 / cpu1 - 1:+.1%})")
+    print(f"the machine, same run: 2 processes of a pure-Python loop {machine:.2f}x one; 2 "
+          f"processes each computing all of this sweep's tasks (no pool, no parent) "
+          f"{control:.2f}x one (2.0 on two idle cores): the pool gets {wall / control:.0%} of "
+          "what the machine gives this work")
     if not dask:
         return
     from distributed import LocalCluster
 
-    from fuzzapf_cli.sweep.run import ONE_THREAD
+    from fuzzapf_cli.sweep.run import ONE_THREAD, local_cluster
 
-    t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, host="127.0.0.1", env=ONE_THREAD)
-    start = time.perf_counter() - t0
-    try:
-        sweep_rate(plan, d / "dwarm.csv", workers=2, scheduler=cluster.scheduler_address)
-        for _ in range(reps):
-            measure("dask", workers=2, scheduler=cluster.scheduler_address)
-    finally:
-        cluster.close()
-    dk, _ = best["dask"]
-    print(f"dask LocalCluster, 2 workers, started: {dk:,.1f} runs/s = {dk / one:.2f}x one "
-          f"local worker (goal >= 1.5x; best of {reps}); the cluster's start-up: "
-          f"{start:.1f} s")
-    rate, _, wall, _ = sweep_rate(plan, d / "dl.csv", workers=2, scheduler="local")
-    print(f"dask --scheduler local (its start-up included): {rate:,.1f} runs/s = "
-          f"{rate / one:.2f}x one local worker, {wall:.1f} s")
+    def default_cluster() -> Any:
+        return LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                            dashboard_address=None, host="127.0.0.1", env=ONE_THREAD)
+
+    start = math.inf
+    for _ in range(reps):
+        measure("1 worker, dask rounds", workers=1)
+        for label, make in (("dask", lambda: local_cluster(2)), ("dask defaults",
+                                                                  default_cluster)):
+            t0 = time.perf_counter()
+            cluster = make()
+            if label == "dask":
+                start = min(start, time.perf_counter() - t0)
+            try:
+                address = cluster.scheduler_address
+                sweep_rate(plan, d / "dwarm.csv", workers=2, scheduler=address)
+                tree = Tree()
+                t0 = time.perf_counter()
+                run_sweep(plan, d / "p.csv", workers=2, scheduler=address)
+                keep(label, time.perf_counter() - t0, *tree.since())
+            finally:
+                cluster.close()
+    one, p1, _ = best["1 worker, dask rounds"]
+    for label, name in (("dask", "the --scheduler local cluster (sweep.run.local_cluster)"),
+                        ("dask defaults", "for reference, a LocalCluster at Dask's defaults")):
+        w, p, k = best[label]
+        print(f"dask, {name}, 2 workers, started: {n_rows / w:,.1f} rows/s = {one / w:.2f}x "
+              f"one local worker wall (goal >= 1.5x; best of {reps}, interleaved); CPU s per "
+              f"1,000 rows {(p + k) * per:.3f} (parent with scheduler and nannies "
+              f"{p * per:.3f} + workers {k * per:.3f}) = {(p + k) / p1:.3f}x one local worker's")
+    print(f"the --scheduler local cluster's start-up: {start:.1f} s (best of {reps})")
+    rate, _, wall_s, _ = sweep_rate(plan, d / "dl.csv", workers=2, scheduler="local")
+    print(f"dask --scheduler local (its start-up and cold workers included): {rate:,.1f} "
+          f"rows/s = {rate * one / n_rows:.2f}x one local worker, {wall_s:.1f} s")
 
 
 def lockstep_against(ref: str, tmp: str, episodes: int, steps: int, k: int) -> None:

@@ -137,6 +137,16 @@ def test_schema_is_committed(cli: Callable[..., Any]) -> None:
     assert json.loads(cli("sweep", "schema").stdout) == committed
 
 
+def test_both_schema_commands_say_what_they_wrote(cli: Callable[..., Any],
+                                                  tmp_path: Path) -> None:
+    for args in (("schema",), ("sweep", "schema")):
+        target = tmp_path / f"{len(args)}.json"
+        res = cli(*args, "-o", str(target))
+        assert res.exit_code == 0 and res.stdout == ""
+        assert res.stderr.strip() == f"wrote {target}", args
+        assert json.loads(target.read_text())["type"] == "object"
+
+
 # --------------------------------------------------------------------------- draws
 
 
@@ -295,6 +305,68 @@ def test_dask_local_cluster_gives_the_same_rows(write: Callable[..., Path],
     local = run_sweep(plan, tmp_path / "local.csv", workers=1)
     dask = run_sweep(plan, tmp_path / "dask.csv", workers=2, scheduler="local")
     assert _strip(dask.rows) == _strip(local.rows)
+
+
+def test_local_cluster_runs_without_the_profiler() -> None:
+    """`--scheduler local`'s cluster takes `QUIET_DASK`: its workers sample no stacks (the
+    statistical profiler cost ~15 % CPU per row) and tick once a second."""
+    pytest.importorskip("distributed")
+    from distributed import Client
+
+    from fuzzapf_cli.sweep.run import local_cluster
+
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        calls = client.run(lambda dask_worker: {k: pc.callback_time for k, pc in
+                                                dask_worker.periodic_callbacks.items()})
+    (callbacks,) = calls.values()
+    assert "profile" not in callbacks and callbacks["tick"] == 1000
+
+
+def test_tasks_biggest_first(write: Callable[..., Path]) -> None:
+    """A resume's leftovers and a short last batch run last (so no worker waits long at the
+    end); tasks of equal size stay in episode order."""
+    from fuzzapf_cli.sweep.run import all_keys, make_tasks
+
+    plan = Plan.load(write(CLUTTER.replace("episodes: 8", "episodes: 7")))  # batch: 2
+    todo = [k for k in all_keys(plan) if not (k[0] == 2 and k[2] == PLANNERS[0])]
+    sizes = [(t.episodes, sum(len(eps) for _, _, eps in t.runs)) for t in make_tasks(plan, todo)]
+    assert sizes == [((0, 1), 8), ((4, 5), 8), ((2, 3), 6), ((6,), 4)]
+
+
+def test_forked_workers_inherit_the_parent_frozen(write: Callable[..., Path], tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """The pool forks its workers with the parent's objects frozen (their collector never
+    touches, hence never copies, the inherited heap); the parent is unfrozen after."""
+    import gc
+
+    from fuzzapf_cli.sweep import run
+
+    real = run.run_task
+
+    def tagged(*args: Any) -> list[dict[str, Any]]:
+        return [{**r, "frozen": gc.get_freeze_count()} for r in real(*args)]
+
+    monkeypatch.setattr(run, "run_task", tagged)  # forked workers see it too
+    res = run_sweep(Plan.load(write(CLUTTER)), tmp_path / "r.csv", workers=2)
+    assert min(r["frozen"] for r in res.rows) > 1000
+    assert gc.get_freeze_count() == 0
+
+
+def test_part_files_keep_exact_floats_and_refuse_non_numbers(tmp_path: Path) -> None:
+    from fuzzapf_cli.sweep.table import Parts
+
+    floats = [0.1, 1e-7, 5e-324, 1.7976931348623157e308, -0.0, 2.0 / 3.0,
+              float(np.float64(np.pi))]
+    rows = [{"episode": i, "grid": 0, "planner": "p", "x": x, "n": None, "s": 'a "b"',
+             "y": np.float64(x)} for i, x in enumerate(floats)]
+    parts = Parts(tmp_path / "r.csv")
+    parts.write(rows)
+    back = parts.read()
+    assert back == [{**r, "y": float(r["y"])} for r in rows]
+    assert [math.copysign(1, r["x"]) for r in back] == [math.copysign(1, x) for x in floats]
+    for bad in (math.inf, -math.inf, math.nan):
+        with pytest.raises(ValueError, match="not a JSON number"):
+            parts.write([{"episode": 0, "grid": 0, "planner": "p", "x": bad}])
 
 
 # --------------------------------------------------------------------------- statistics

@@ -9,6 +9,7 @@ do not depend on the worker count, the scheduler or the order of completion.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import signal
 import time
@@ -64,7 +65,11 @@ def all_keys(plan: Plan) -> list[tuple[int, int, str]]:
 
 def make_tasks(plan: Plan, todo: list[tuple[int, int, str]]) -> list[Task]:
     """Group missing rows into tasks, one per batch of episodes: a task draws its episodes
-    once for every grid point and planner (drawing costs about as much as a lockstep run)."""
+    once for every grid point and planner (drawing costs about as much as a lockstep run).
+
+    The biggest tasks (most rows) come first and those of equal size in episode order: the
+    last tasks to finish are then the small ones (a short last batch, what a --resume left
+    of a batch), so no worker waits long for the others at the end."""
     size = plan.spec.batch
     batches: dict[int, dict[tuple[int, str], list[int]]] = {}
     for i, g, p in todo:
@@ -75,7 +80,7 @@ def make_tasks(plan: Plan, todo: list[tuple[int, int, str]]) -> list[Task]:
         runs = sorted(batches[b].items(), key=lambda kv: (kv[0][0], order[kv[0][1]]))
         episodes = sorted({i for _, eps in runs for i in eps})
         tasks.append(Task(tuple(episodes), tuple((g, p, tuple(eps)) for (g, p), eps in runs)))
-    return tasks
+    return sorted(tasks, key=lambda t: -sum(len(eps) for _, _, eps in t.runs))
 
 
 def episode_row(plan: Plan, ep: Any, g: int, planner: str, m: Any, wall: float,
@@ -212,6 +217,22 @@ def _pool_task(task: Task) -> list[dict[str, Any]]:
                     _WORKER["lockstep"])
 
 
+@contextlib.contextmanager
+def _frozen(forking: bool) -> Any:
+    """The parent's objects out of the garbage collector's reach while it forks workers. A
+    forked worker shares the parent's memory until it writes to a page, and its collector
+    would write to every inherited object's header on its first full collection (copying the
+    parent's whole heap, page by page); frozen objects are never collected there. The parent
+    unfreezes at once, so its own collection is unchanged."""
+    if forking:
+        gc.freeze()
+    try:
+        yield
+    finally:
+        if forking:
+            gc.unfreeze()
+
+
 def _local(plan: Plan, tasks: list[Task], workers: int, logs: str, log_dir: Path | None,
            lockstep: bool | None, sink: Callable[[list[dict[str, Any]]], None]) -> None:
     if workers <= 1:
@@ -227,10 +248,11 @@ def _local(plan: Plan, tasks: list[Task], workers: int, logs: str, log_dir: Path
     try:
         queue = iter(tasks)
         # a few tasks in flight per worker: enough to stay busy, few to wait for on a stop
-        for t in queue:
-            pending.add(pool.submit(_pool_task, t))
-            if len(pending) >= 2 * workers:
-                break
+        with _frozen(ctx is not None):
+            for t in queue:  # the first submit forks every worker
+                pending.add(pool.submit(_pool_task, t))
+                if len(pending) >= 2 * workers:
+                    break
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
@@ -251,17 +273,38 @@ def _local(plan: Plan, tasks: list[Task], workers: int, logs: str, log_dir: Path
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: Dask settings of the cluster `--scheduler local` starts (a cluster of the user's keeps its
+#: own): no statistical profiler (it samples each worker's stacks every 10 ms, for a dashboard
+#: that is not started: ~15 % more CPU seconds per row than the task itself), and the event
+#: loops' health tick, the system monitor and the memory monitor (the nannies' run in this
+#: process) every second or two instead of every 20, 500 and 100 ms
+QUIET_DASK = {"distributed.worker.profile.enabled": False,
+              "distributed.admin.tick.interval": "1s",
+              "distributed.admin.system-monitor.interval": "2s",
+              "distributed.worker.memory.monitor-interval": "1s"}
+
+
+def local_cluster(workers: int) -> Any:
+    """The Dask LocalCluster of `--scheduler local`: `workers` processes of one thread each
+    (`ONE_THREAD`), no dashboard, on the loopback interface, with `QUIET_DASK`."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set(QUIET_DASK):  # read by the scheduler, nannies and workers at start
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None, host="127.0.0.1", env=ONE_THREAD)
+
+
 def _dask(plan: Plan, tasks: list[Task], workers: int, scheduler: str, logs: str,
           log_dir: Path | None, lockstep: bool | None,
           sink: Callable[[list[dict[str, Any]]], None]) -> None:
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, as_completed
     except ImportError:
         raise RuntimeError("--scheduler needs Dask: pip install 'fuzzapf[dask]'") from None
     cluster = None
     if scheduler == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, host="127.0.0.1", env=ONE_THREAD)
+        cluster = local_cluster(workers)
         client = Client(cluster)
     else:
         client = Client(scheduler, timeout=30)

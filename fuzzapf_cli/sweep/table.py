@@ -11,12 +11,13 @@ from __future__ import annotations
 import contextlib
 import csv
 import io
-import json
 import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
+
+import orjson
 
 from ..io_safety import write_atomic
 
@@ -136,6 +137,25 @@ def read_table(path: Path) -> list[dict[str, Any]]:
     return rows
 
 
+def json_lines(rows: list[dict[str, Any]]) -> bytes:
+    """One JSON object per row and line, floats in their shortest exact digits. orjson,
+    ~4x faster than `json` in the sweep's parent (it writes every batch); it would write a
+    NaN or an infinity as null, so those are refused, as `json.dumps(allow_nan=False)` did."""
+    for r in rows:
+        for v in r.values():
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"row {key(r)}: {v} is not a JSON number")
+    return b"".join([orjson.dumps(r, default=_float, option=orjson.OPT_APPEND_NEWLINE)
+                     for r in rows])
+
+
+def _float(value: Any) -> float:
+    # what `json` accepts and orjson does not: float subclasses (numpy's float64)
+    if isinstance(value, float):
+        return float(value)
+    raise TypeError(f"{type(value).__name__} is not a JSON number")
+
+
 class Parts:
     """Each finished batch as its own atomically written JSON-lines file in OUT.parts/."""
 
@@ -150,14 +170,13 @@ class Parts:
         first = rows[0]
         self._n += 1
         name = f"e{first['episode']}-g{first['grid']}-{first['planner']}-{os.getpid()}-{self._n}"
-        text = "".join(json.dumps(r, allow_nan=False) + "\n" for r in rows)
-        write_atomic(self.dir / f"{name}.jsonl", text.encode("utf-8"))
+        write_atomic(self.dir / f"{name}.jsonl", json_lines(rows))
 
     def read(self) -> list[dict[str, Any]]:
         rows: list[dict[str, Any]] = []
         if self.dir.is_dir():
             for p in sorted(self.dir.glob("*.jsonl")):
-                rows += [json.loads(line) for line in p.read_text().splitlines() if line]
+                rows += [orjson.loads(line) for line in p.read_bytes().splitlines() if line]
         return rows
 
     def clear(self) -> None:
