@@ -152,6 +152,32 @@ def test_a_grid_point_without_valid_worlds_says_why(write: Callable[..., Path]) 
 # --------------------------------------------------------------------------- worlds
 
 
+def test_discs_drawn_onto_walls_and_polygons_are_redrawn(write: Callable[..., Path]) -> None:
+    """`random.obstacles` added to a kind's walls and polygons: a disc that touches one of
+    them at the start is an overlap (redrawn, counted), as between two discs."""
+    import numpy as np
+
+    plan = Plan.load(write("""\
+        episodes: 40
+        seed: 3
+        planners: [traditional]
+        kinds: [random_polygons, random_walls]
+        random:
+          obstacles: {count: [4, 8], radius: [0.5, 1.5], region: [[0, 0], [40, 40]]}
+        """))
+    redrawn = 0
+    for i in range(40):
+        ep = plan.episode(i)
+        redrawn += ep.redraws["overlap"]
+        scn = plan.scenario(ep, 0)
+        discs = [o for o in scn.obstacles if o.kind == "disc"]
+        for body in (o for o in scn.obstacles if o.kind != "disc"):
+            for d in discs:
+                rel = np.subtract(d.position, body.position)[None]
+                assert body.shape().clearance(rel, d.radius)[0][0] > 0, (i, d, body)
+    assert redrawn > 0
+
+
 def test_a_map_base_sweeps_and_replays(cli: Callable[..., Any], write: Callable[..., Path],
                                        tmp_path: Path) -> None:
     """A base with a ROS map (`map:`): its walls are read for every drawn world, a start

@@ -221,6 +221,8 @@ class Plan:
                     last = _why(exc) + (f" (grid point {spec.grid_points[g]})"
                                         if len(spec.grid_points) > 1 else "")
                 else:
+                    reason = "overlap" if _discs_overlap_bodies(ep.scenarios[0]) else None
+                if reason is None:
                     if "obstacles" in drawn:
                         drawn["obstacles"] = json.dumps(
                             [[o["position"][0], o["position"][1], o["velocity"][0],
@@ -262,6 +264,22 @@ class Plan:
         for key, value in self.spec.grid_points[g].items():
             out.update(_columns(key, value))
         return out
+
+
+def _discs_overlap_bodies(scn: Scenario) -> bool:
+    """Whether a disc touches or overlaps a body of another kind (a polygon, a wall, a map)
+    at the start; discs among themselves are `_world_problem`'s."""
+    discs = [o for o in scn.obstacles if o.kind == "disc"]
+    others = [o for o in scn.obstacles if o.kind != "disc"]
+    if not discs or not others:
+        return False
+    centres = np.array([o.position for o in discs], dtype=float)
+    radii = np.array([o.radius for o in discs], dtype=float)
+    for o in others:
+        rho = o.shape().clearance(centres - np.asarray(o.position or (0.0, 0.0)))[0]
+        if (rho <= radii).any():
+            return True
+    return False
 
 
 def _why(exc: ValueError) -> str:
