@@ -99,6 +99,42 @@ def test_grid_values_are_worded_as_the_scenarios() -> None:
     assert "grid.sim.max_steps[0]: must be an integer, got 100.5" in got
 
 
+def test_grid_values_of_a_union_and_of_a_models_own_checks(write: Callable[..., Path]) -> None:
+    """robot.kinematics.model is a key of every kinematic model ('point' in one, 'diff_drive'
+    in another): a grid over it takes any of them; planner.escape is checked by its model's
+    validator: a bad value is located at itself, worded without pydantic's prefix."""
+    plan = Plan.load(write(f"""\
+        base: {FIG4}
+        episodes: 2
+        planners: [traditional]
+        grid:
+          robot.kinematics.model: [point, diff_drive]
+        """))
+    models = [plan.scenario(plan.episode(0), g).robot.kinematics.model for g in (0, 1)]
+    assert models == ["point", "diff_drive"]
+    got = _problems(f"""\
+        base: {FIG4}
+        episodes: 2
+        planners: [traditional]
+        grid:
+          robot.kinematics.model: [point, car]
+        """)
+    assert got == ("s.yaml:5:35: grid.robot.kinematics.model[1]: must be one of 'point', "
+                   "'diff_drive', got 'car'")
+    p = write(f"""\
+        base: {FIG4}
+        episodes: 2
+        planners: [traditional]
+        grid:
+          planner.escape: [wall_follow, teleport]
+        """, "escape")
+    with pytest.raises(ScenarioError) as info:
+        Plan.load(p)
+    got = str(info.value)
+    assert got.startswith(f"{p}:5:33: grid.planner.escape[1]: must be one of none, wall_follow")
+    assert got.endswith(", got 'teleport'") and "Value error" not in got
+
+
 def test_an_unreadable_base_is_located_in_the_sweep_file(cli: Callable[..., Any],
                                                         write: Callable[..., Path],
                                                         tmp_path: Path) -> None:

@@ -160,11 +160,16 @@ class Plan:
                     data[name] = model.model_validate(data[name])
                 except ValidationError as exc:
                     point = self.spec.grid_points[g]
+                    e = exc.errors()[0]
+                    msg = str(e["msg"]).removeprefix("Value error, ")
+                    at = ".".join(map(str, (name, *e["loc"])))
+                    if at in point:  # one grid value's own problem: at that value
+                        j = self.spec.grid[at].index(point[at])
+                        raise located(self.path, self.text, ("grid", at, j), msg) from None
                     key = next((k for k in point if k.startswith(name + ".")), None)
                     loc: tuple[str | int, ...] = ("grid", key) if key else ("base",)
                     raise located(self.path, self.text, loc,
-                                  f"at grid point {point}: {name}: "
-                                  f"{exc.errors()[0]['msg']}") from None
+                                  f"at grid point {point}: {at}: {msg}") from None
             self._sections[g] = data
 
     def sections(self, g: int) -> dict[str, Any]:

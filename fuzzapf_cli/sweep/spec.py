@@ -83,6 +83,12 @@ class ObstacleDraws(_Model):
 
 def _leaf(path: Key) -> Any:
     """The type annotation of the scenario field at dotted `path`, or a ValueError."""
+    return _leaves(path)[0]
+
+
+def _leaves(path: Key) -> list[Any]:
+    """The annotations of every field that may stand at dotted `path`: one per model of a
+    union on the way (robot.kinematics.model is 'point' in one, 'diff_drive' in another)."""
     current: list[Any] = [Scenario]
     for i, part in enumerate(path):
         models = [t for t in current if isinstance(t, type) and issubclass(t, BaseModel)]
@@ -94,7 +100,7 @@ def _leaf(path: Key) -> Any:
         infos = [m.model_fields[part] for m in models if part in m.model_fields]
         current = [t for fi in infos for t in _unwrap(fi.annotation)]
     # the field's constraints (gt=0, ...) live in its FieldInfo, not in its annotation
-    return Annotated[infos[0].annotation, infos[0]]
+    return [Annotated[fi.annotation, fi] for fi in infos]
 
 
 def _is_vector(annotation: Any) -> bool:
@@ -112,14 +118,23 @@ def _is_integer(annotation: Any) -> bool:
 
 
 def _check_value(path: Key, value: Any) -> str | None:
-    """Why `value` cannot stand at scenario key `path` (its field's own checks), or None."""
-    try:
-        TypeAdapter(_leaf(path)).validate_python(value)
-    except ValidationError as exc:
-        e = exc.errors()[0]
-        msg = _message(e, tuple(e["loc"]), value)  # worded as the scenario's own problems
-        return msg if ", got " in msg else f"{msg}, got {value!r}"
-    return None
+    """Why `value` cannot stand at scenario key `path` (its field's own checks, in any model
+    that has the key), or None."""
+    errors = []
+    for annotation in _leaves(path):
+        try:
+            TypeAdapter(annotation).validate_python(value)
+        except ValidationError as exc:
+            errors.append(exc.errors()[0])
+        else:
+            return None
+    first = errors[0]
+    if len(errors) > 1 and all(e["type"] == "literal_error" for e in errors):
+        # one literal per model of the union (robot.kinematics.model): name them all
+        names = ", ".join(str((e.get("ctx") or {}).get("expected")) for e in errors)
+        return f"must be one of {names}, got {value!r}"
+    msg = _message(first, tuple(first["loc"]), value)  # worded as the scenario's problems
+    return msg if ", got " in msg else f"{msg}, got {value!r}"
 
 
 class SweepSpec(_Model):
