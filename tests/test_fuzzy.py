@@ -479,17 +479,25 @@ def test_layer_cake_union_ranks_give_the_bucket_ranks_bits(ctls: dict[str, Contr
     assert big.tobytes() == small.tobytes()
 
 
+#: values just below 1 (a Gaussian's flat top) and around 1/2, where the buckets switch
+#: from c's bit pattern to 1 − c's
+_NEAR = [0.5, np.nextafter(0.5, 0.0), np.nextafter(0.5, 1.0), np.nextafter(1.0, 0.0),
+         1.0 - 1e-12, 1.0 - 2.5e-5]
+
+
 @settings(max_examples=80)
 @given(st.lists(st.lists(st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.5, 1.0]),
-                                   st.floats(0.0, 1e-300)), min_size=1, max_size=60),
+                                   st.floats(0.0, 1e-300), st.floats(0.99999, 1.0),
+                                   st.sampled_from(_NEAR)), min_size=1, max_size=60),
                 min_size=1, max_size=4).filter(lambda rows: len({len(r) for r in rows}) == 1),
-       st.lists(st.one_of(st.floats(0.0, 1.0), st.floats(0.0, 1e-300),
-                          st.sampled_from([0.0, -0.0, 0.5, 1.0, 5e-324])), min_size=1,
-                max_size=50), st.integers(0, 2**31))
+       st.lists(st.one_of(st.floats(0.0, 1.0), st.floats(0.0, 1e-300), st.floats(0.99999, 1.0),
+                          st.sampled_from([0.0, -0.0, 0.5, 1.0, 5e-324, -0.25, 1.5, *_NEAR])),
+                min_size=1, max_size=50), st.integers(0, 2**31))
 def test_sorted_rows_rank_is_searchsorted(rows: list[list[float]], queries: list[float],
                                           seed: int) -> None:
     """The layer cake's bucketed rank is np.searchsorted (side left) exactly, with ties,
-    zeros, subnormals and queries equal to a value."""
+    zeros, subnormals, values crowding 1 and 1/2, queries equal to a value and queries
+    beyond [0, 1]."""
     from fuzzapf_cli.fuzzy.layer_cake import SortedRows
 
     table = np.sort(np.array(rows), axis=1)

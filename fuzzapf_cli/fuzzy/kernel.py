@@ -94,33 +94,37 @@ def gauss_exponents(x: FloatArray, lo: FloatArray, hi: FloatArray, period: Float
 
 
 @numba.njit(inline="always")
-def _h(e: int, cq: float, vals: FloatArray, below: NDArray[np.int32], b0: int, shift: int,
-       nb: int, n: int, tab: FloatArray) -> tuple[float, float]:  # pragma: no cover - compiled
-    """(area, moment) of H_e(cq) = Q + cq·R at cq's rank in envelope e (`SortedRows.rank`)."""
-    bucket = ((_bits(cq + 0.0) - b0) >> shift) + 1  # -0.0 -> +0.0, as SortedRows.rank
-    if bucket < 0:
-        bucket = 0
-    elif bucket > nb - 1:
-        bucket = nb - 1
-    at = e * (nb + 1) + bucket
-    lo = np.int64(below[at])
-    size = np.int64(below[at + 1]) - lo
+def _h(e: int, cq: float, vals: FloatArray, below: NDArray[np.int32], b_lo: int, b_hi: int,
+       shift: int, n_lo: int, n_hi: int, n: int,
+       tab: FloatArray) -> tuple[float, float]:  # pragma: no cover - compiled
+    """(area, moment) of H_e(cq) = Q + cq·R at cq's rank in envelope e (`SortedRows.rank`,
+    its `bucket` in the same operations)."""
+    c = cq + 0.0  # -0.0 -> +0.0
+    lo = ((_bits(max(c, 0.0)) - b_lo) >> shift) + 1
+    lo = min(max(lo, 0), n_lo - 1)
+    hi = ((_bits(max(1.0 - c, 0.0)) - b_hi) >> shift) + 1
+    hi = min(max(hi, 0), n_hi - 1)
+    bucket = n_lo + n_hi - 1 - hi if c >= 0.5 else lo
+    at = e * (n_lo + n_hi + 1) + bucket
+    r = np.int64(below[at])
+    size = np.int64(below[at + 1]) - r
     base = e * (n + 1)
     while size > 1:  # a fuller bucket (few): halve it down to one value
         half = size >> 1
-        if vals[base + lo + half] < cq:
-            lo += half
+        if vals[base + r + half] < cq:
+            r += half
         size -= half
-    lo += vals[base + lo] < cq  # (an empty bucket: the next value, >= cq)
-    t = base + lo
+    r += vals[base + r] < cq  # (an empty bucket: the next value, >= cq)
+    t = base + r
     return tab[t, 0] + cq * tab[t, 2], tab[t, 1] + cq * tab[t, 3]
 
 
 @numba.njit(**_OPTIONS)
 def min_max_centroid(z: FloatArray, nan_rows: IntArray, inner_ptr: IntArray,
                      inner_rows: IntArray, set_ptr: IntArray, outer: IntArray,
-                     inner: IntArray, vals: FloatArray, below: NDArray[np.int32], b0: int,
-                     shift: int, nb: int, n: int, tab: FloatArray, fallback: float,
+                     inner: IntArray, vals: FloatArray, below: NDArray[np.int32],
+                     b_lo: int, b_hi: int, shift: int, n_lo: int, n_hi: int, n: int,
+                     tab: FloatArray, fallback: float,
                      out: FloatArray) -> None:  # pragma: no cover - compiled
     """Centroids of the k points (columns) of the membership rows z into `out`.
 
@@ -128,7 +132,7 @@ def min_max_centroid(z: FloatArray, nan_rows: IntArray, inner_ptr: IntArray,
     inner_rows[inner_ptr[j]:inner_ptr[j + 1]] of z; used set s fires max over its groups g
     (set_ptr[s] <= g < set_ptr[s + 1]) of min(z[outer[g]], inner row inner[g]). The tables
     are `LayerCake.tables`: envelope e's n sorted values at vals[e(n + 1):], its bucket counts
-    at below[e(nb + 1):] (`SortedRows`), and at rank r its (Q_area, Q_moment, R_area,
+    at below[e(n_lo + n_hi + 1):] (`SortedRows`), and at rank r its (Q_area, Q_moment, R_area,
     R_moment) in row e(n + 1) + r of `tab`."""
     k = z.shape[1]
     u = set_ptr.shape[0] - 1
@@ -159,14 +163,15 @@ def min_max_centroid(z: FloatArray, nan_rows: IntArray, inner_ptr: IntArray,
             for p in range(k):
                 ws[p] = max(ws[p], min(x[p], y[p]))
     if u == 4:
-        _centroids4(w, nan, vals, below, b0, shift, nb, n, tab, fallback, out)
+        _centroids4(w, nan, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab, fallback, out)
     else:
-        _centroids(w, nan, vals, below, b0, shift, nb, n, tab, fallback, out)
+        _centroids(w, nan, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab, fallback, out)
 
 
 @numba.njit(inline="always")
 def _centroids4(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
-                below: NDArray[np.int32], b0: int, shift: int, nb: int, n: int,
+                below: NDArray[np.int32], b_lo: int, b_hi: int, shift: int, n_lo: int,
+                n_hi: int, n: int,
                 tab: FloatArray, fallback: float,
                 out: FloatArray) -> None:  # pragma: no cover - compiled
     """`_centroids` for four sets: a five-comparator sorting network, all in registers."""
@@ -189,23 +194,24 @@ def _centroids4(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
         e0 = i0 - 1
         e1 = (i0 | i1) - 1
         e2 = (i0 | i1 | i2) - 1
-        ha, hm = _h(e0, a0, vals, below, b0, shift, nb, n, tab)
-        la, lm = _h(e0, a1, vals, below, b0, shift, nb, n, tab)
+        ha, hm = _h(e0, a0, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+        la, lm = _h(e0, a1, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
         area, moment = ha - la, hm - lm
-        ha, hm = _h(e1, a1, vals, below, b0, shift, nb, n, tab)
-        la, lm = _h(e1, a2, vals, below, b0, shift, nb, n, tab)
+        ha, hm = _h(e1, a1, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+        la, lm = _h(e1, a2, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
         area, moment = area + (ha - la), moment + (hm - lm)
-        ha, hm = _h(e2, a2, vals, below, b0, shift, nb, n, tab)
-        la, lm = _h(e2, a3, vals, below, b0, shift, nb, n, tab)
+        ha, hm = _h(e2, a2, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+        la, lm = _h(e2, a3, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
         area, moment = area + (ha - la), moment + (hm - lm)
-        ha, hm = _h(14, a3, vals, below, b0, shift, nb, n, tab)
+        ha, hm = _h(14, a3, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
         area, moment = area + ha, moment + hm
         out[p] = moment / area if area != 0.0 else fallback
 
 
 @numba.njit(inline="always")
 def _centroids(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
-               below: NDArray[np.int32], b0: int, shift: int, nb: int, n: int,
+               below: NDArray[np.int32], b_lo: int, b_hi: int, shift: int, n_lo: int,
+               n_hi: int, n: int,
                tab: FloatArray, fallback: float,
                out: FloatArray) -> None:  # pragma: no cover - compiled
     """Per point: the (u, k) strengths w sorted descending, then `LayerCake._sum_layers`
@@ -227,16 +233,16 @@ def _centroids(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
             ws[j] = v
             ms[j] = 1 << s
         mask = ms[0]
-        ha, hm = _h(mask - 1, ws[0], vals, below, b0, shift, nb, n, tab)
+        ha, hm = _h(mask - 1, ws[0], vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
         area = moment = 0.0
         for j in range(1, u):
-            la, lm = _h(mask - 1, ws[j], vals, below, b0, shift, nb, n, tab)
+            la, lm = _h(mask - 1, ws[j], vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
             if j == 1:
                 area, moment = ha - la, hm - lm
             else:
                 area, moment = area + (ha - la), moment + (hm - lm)
             mask |= ms[j]
-            ha, hm = _h(mask - 1, ws[j], vals, below, b0, shift, nb, n, tab)
+            ha, hm = _h(mask - 1, ws[j], vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
         if u == 1:
             area, moment = ha, hm
         else:

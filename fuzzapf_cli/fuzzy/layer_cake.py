@@ -31,15 +31,19 @@ class SortedRows:
     """rank(row, c) = the number of values of a sorted row below c, exactly, for many queries
     at once: ``np.searchsorted`` without its binary search.
 
-    Bucket b of a row holds its values whose IEEE bit pattern (monotone in the value for
-    c >= 0) shifted right by ``shift`` is b: a table gives the count below each bucket, so
+    Values are put in buckets by a monotone function of the value: below 1/2 by the IEEE bit
+    pattern of c shifted right by ``shift`` (log-spaced buckets, fine near 0), from 1/2 on by
+    that of 1 − c (exact there: Sterbenz), so buckets are log-spaced toward 1 too, where a
+    Gaussian's flat top packs many samples. A table gives the count below each bucket, so
     rank = that count + the number of the bucket's own values below c. Buckets are fine enough
-    that most hold at most one value (one comparison); the few queries that land in a fuller
-    one take a short branch-free binary search inside it. Exact for every c, NaN included
-    (any rank then; the callers' arithmetic turns it into NaN).
+    that most hold at most one value (one comparison; the paper's tables: at most two); a
+    query in a fuller one takes a short branch-free binary search inside it. Exact for every
+    c, whatever the bucket function (it only has to be monotone), NaN included (any rank then;
+    the callers' arithmetic turns it into NaN).
     """
 
-    __slots__ = ("_b0", "_below", "_n", "_nb", "_rows", "_shift", "_steps")
+    __slots__ = ("_below", "_b_hi", "_b_lo", "_n", "_n_hi", "_n_lo", "_rows", "_shift",
+                 "_steps")
 
     #: Budget of bucket-table entries (int32), over all rows.
     MAX_BUCKETS = 1 << 18
@@ -47,22 +51,23 @@ class SortedRows:
     def __init__(self, rows: FloatArray) -> None:
         n_rows, n = rows.shape
         self._n = n
-        pos = rows[rows > 0]
-        lo_exp = math.frexp(float(pos.min()))[1] - 1 if pos.size else -1
-        hi = float(rows.max(initial=0.0))
-        hi_exp = max(math.frexp(hi)[1], lo_exp + 1) if hi > 0 else lo_exp + 1
-        octaves = hi_exp - lo_exp
+        low = rows[(rows > 0) & (rows < 0.5)]
+        lo_exp = min(math.frexp(float(low.min()))[1] - 1, -2) if low.size else -2
+        gap = 1.0 - rows[(rows >= 0.5) & (rows < 1.0)]
+        hi_exp = min(math.frexp(float(gap.min()))[1] - 1, -1) if gap.size else -1
+        # c < 1/2: octaves [2^lo_exp, 2^-1) of c; c >= 1/2: octaves [2^hi_exp, 1) of 1 − c
+        octaves = (-1 - lo_exp) + (-hi_exp)
         mant = int(np.clip(np.floor(np.log2(self.MAX_BUCKETS / (n_rows * octaves))), 0, 20))
         self._shift = 52 - mant
-        self._b0 = int(np.float64(2.0 ** lo_exp).view(np.int64))
-        self._nb = nb = (octaves << mant) + 1  # bucket 0: everything below 2**lo_exp
-        # bucket j >= 1 starts at bit pattern b0 + (j − 1)·2^shift
-        starts = self._b0 + (np.arange(nb - 1, dtype=np.int64) << self._shift)
-        bits = np.ascontiguousarray(rows).view(np.int64)  # values >= 0 (or -0.0: below all)
-        below = np.zeros((n_rows, nb + 1), dtype=np.int64)
+        self._b_lo = int(np.float64(2.0 ** lo_exp).view(np.int64))
+        self._b_hi = int(np.float64(2.0 ** hi_exp).view(np.int64))
+        self._n_lo = ((-1 - lo_exp) << mant) + 1  # bucket 0: everything below 2**lo_exp
+        self._n_hi = ((-hi_exp) << mant) + 1  # the top bucket: 1 − c below 2**hi_exp
+        nb = self._n_lo + self._n_hi
+        below = np.empty((n_rows, nb + 1), dtype=np.int64)
+        edges = np.arange(nb + 1)
         for i in range(n_rows):
-            below[i, 1:nb] = np.searchsorted(bits[i], starts)
-        below[:, nb] = n
+            below[i] = np.searchsorted(self.bucket(rows[i]), edges)  # monotone: sorted
         # row i's values then a sentinel: row r of a query reads _rows[r * (n + 1) + j]
         self._rows = np.concatenate([rows, np.full((n_rows, 1), np.inf)], axis=1).ravel()
         # row r, bucket b: the count below it at _below[r * (nb + 1) + b], below the next
@@ -72,17 +77,26 @@ class SortedRows:
         self._steps = max(0, width - 1).bit_length()  # halvings of the fullest bucket
 
     @property
-    def tables(self) -> tuple[FloatArray, NDArray[np.int32], int, int, int, int]:
-        """(rows with sentinels, bucket counts, b0, shift, buckets, values per row): what
-        `rank` reads, for the compiled kernel (fuzzy.kernel)."""
-        return self._rows, self._below, self._b0, self._shift, self._nb, self._n
+    def tables(self) -> tuple[object, ...]:
+        """(rows with sentinels, bucket counts, b_lo, b_hi, shift, n_lo, n_hi, values per
+        row): what `rank` reads, for the compiled kernel (fuzzy.kernel, whose `_bucket` is
+        `bucket`)."""
+        return (self._rows, self._below, self._b_lo, self._b_hi, self._shift, self._n_lo,
+                self._n_hi, self._n)
+
+    def bucket(self, c: FloatArray) -> IntArray:
+        """The bucket of each value, non-decreasing in the value (NaN: any bucket)."""
+        c = c + 0.0  # -0.0 -> +0.0: its sign bit would make the bit pattern negative
+        # floored at 0 before the bit patterns: a negative one would wrap around below
+        lo = (np.maximum(c, 0.0).view(np.int64) - self._b_lo) >> self._shift
+        lo = np.minimum(np.maximum(lo + 1, 0), self._n_lo - 1)
+        hi = (np.maximum(1.0 - c, 0.0).view(np.int64) - self._b_hi) >> self._shift
+        hi = np.minimum(np.maximum(hi + 1, 0), self._n_hi - 1)
+        return np.where(c >= 0.5, self._n_lo + self._n_hi - 1 - hi, lo)
 
     def rank(self, row: IntArray, c: FloatArray) -> IntArray:
-        """Number of values of row `row[q]` below `c[q]`, for each query q (c >= 0 or NaN)."""
-        c = c + 0.0  # -0.0 -> +0.0: its sign bit would make the bit pattern negative
-        b = (c.view(np.int64) - self._b0) >> self._shift
-        b = np.minimum(np.maximum(b + 1, 0), self._nb - 1)  # bucket 0: below 2**lo_exp
-        at = row * (self._nb + 1) + b
+        """Number of values of row `row[q]` below `c[q]`, for each query q."""
+        at = row * (self._n_lo + self._n_hi + 1) + self.bucket(c)
         lo = self._below[at].astype(np.int64)
         base = row * (self._n + 1)
         r = lo + (self._rows[base + lo] < c)
