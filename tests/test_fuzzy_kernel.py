@@ -169,9 +169,12 @@ def test_joint_keeps_apart_an_input_its_controllers_see_differently() -> None:
 
 
 def test_controllers_with_the_same_output_sets_share_their_tables() -> None:
+    """One table set for both paper controllers, and buckets so fine that a query compares
+    against at most two envelope values (one halving step)."""
     eta, k_v = PAPER["eta"], PAPER["k_v_rep"]
     assert eta._outputs[0].cake is k_v._outputs[0].cake
     assert not eta._outputs[0].cake._tab.flags.writeable
+    assert eta._outputs[0].cake._rank._steps <= 1
 
 
 def test_lockstep_uses_the_kernel_one_episode_and_default_calls_do_not(

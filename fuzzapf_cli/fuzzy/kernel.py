@@ -68,12 +68,17 @@ def gauss_exponents(x: FloatArray, lo: FloatArray, hi: FloatArray, period: Float
                 v = a if v < a else v
                 dst[p] = b if v > b else v
         else:
+            inside = 0
             for p in range(k):
                 v = src[p]
-                if not (a <= v <= b):  # Memberships._wrap: fmod is exact
-                    r = np.fmod(v, p_i)
-                    v = r + p_i * np.ceil((a - r) * inv_i)
+                inside += (a <= v) & (v <= b)
                 dst[p] = v
+            if inside < k:  # (rare) Memberships._wrap: fmod is exact
+                for p in range(k):
+                    v = src[p]
+                    if not (a <= v <= b):
+                        r = np.fmod(v, p_i)
+                        dst[p] = r + p_i * np.ceil((a - r) * inv_i)
     for r in range(row_input.shape[0]):
         i = row_input[r]
         xr, out, m, c = prep[i], z[r], mean[r], coef[r]
@@ -94,18 +99,23 @@ def gauss_exponents(x: FloatArray, lo: FloatArray, hi: FloatArray, period: Float
 
 
 @numba.njit(inline="always")
-def _h(e: int, cq: float, vals: FloatArray, below: NDArray[np.int32], b_lo: int, b_hi: int,
-       shift: int, n_lo: int, n_hi: int, n: int,
-       tab: FloatArray) -> tuple[float, float]:  # pragma: no cover - compiled
-    """(area, moment) of H_e(cq) = Q + cq·R at cq's rank in envelope e (`SortedRows.rank`,
-    its `bucket` in the same operations)."""
+def _bucket(cq: float, b_lo: int, b_hi: int, shift: int, n_lo: int,
+            n_hi: int) -> int:  # pragma: no cover - compiled
+    """`SortedRows.bucket` of one value, in the same operations."""
     c = cq + 0.0  # -0.0 -> +0.0
     lo = ((_bits(max(c, 0.0)) - b_lo) >> shift) + 1
     lo = min(max(lo, 0), n_lo - 1)
     hi = ((_bits(max(1.0 - c, 0.0)) - b_hi) >> shift) + 1
     hi = min(max(hi, 0), n_hi - 1)
-    bucket = n_lo + n_hi - 1 - hi if c >= 0.5 else lo
-    at = e * (n_lo + n_hi + 1) + bucket
+    return n_lo + n_hi - 1 - hi if c >= 0.5 else lo
+
+
+@numba.njit(inline="always")
+def _h(e: int, cq: float, bucket: int, vals: FloatArray, below: NDArray[np.int32], nb: int,
+       n: int, tab: FloatArray) -> tuple[float, float]:  # pragma: no cover - compiled
+    """(area, moment) of H_e(cq) = Q + cq·R at cq's rank in envelope e (`SortedRows.rank`;
+    `bucket`: cq's, of nb buckets)."""
+    at = e * (nb + 1) + bucket
     r = np.int64(below[at])
     size = np.int64(below[at + 1]) - r
     base = e * (n + 1)
@@ -162,17 +172,21 @@ def min_max_centroid(z: FloatArray, nan_rows: IntArray, inner_ptr: IntArray,
             x, y = z[outer[g]], m[inner[g]]
             for p in range(k):
                 ws[p] = max(ws[p], min(x[p], y[p]))
+    bk = np.empty((u, k), dtype=np.int64)  # each strength's bucket, SIMD over the points
+    for s in range(u):
+        ws, bs = w[s], bk[s]
+        for p in range(k):
+            bs[p] = _bucket(ws[p], b_lo, b_hi, shift, n_lo, n_hi)
+    nb = n_lo + n_hi
     if u == 4:
-        _centroids4(w, nan, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab, fallback, out)
+        _centroids4(w, bk, nan, vals, below, nb, n, tab, fallback, out)
     else:
-        _centroids(w, nan, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab, fallback, out)
+        _centroids(w, bk, nan, vals, below, nb, n, tab, fallback, out)
 
 
 @numba.njit(inline="always")
-def _centroids4(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
-                below: NDArray[np.int32], b_lo: int, b_hi: int, shift: int, n_lo: int,
-                n_hi: int, n: int,
-                tab: FloatArray, fallback: float,
+def _centroids4(w: FloatArray, bk: IntArray, nan: NDArray[np.bool_], vals: FloatArray,
+                below: NDArray[np.int32], nb: int, n: int, tab: FloatArray, fallback: float,
                 out: FloatArray) -> None:  # pragma: no cover - compiled
     """`_centroids` for four sets: a five-comparator sorting network, all in registers."""
     for p in range(w.shape[1]):
@@ -180,7 +194,7 @@ def _centroids4(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
             out[p] = np.nan
             continue
         a0, a1, a2, a3 = w[0, p], w[1, p], w[2, p], w[3, p]
-        i0, i1, i2, i3 = 1, 2, 4, 8  # each set's bit
+        i0, i1, i2, i3 = 0, 1, 2, 3
         if a1 > a0:
             a0, a1, i0, i1 = a1, a0, i1, i0
         if a3 > a2:
@@ -191,31 +205,30 @@ def _centroids4(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
             a1, a3, i1, i3 = a3, a1, i3, i1
         if a2 > a1:
             a1, a2, i1, i2 = a2, a1, i2, i1
-        e0 = i0 - 1
-        e1 = (i0 | i1) - 1
-        e2 = (i0 | i1 | i2) - 1
-        ha, hm = _h(e0, a0, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
-        la, lm = _h(e0, a1, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+        k0, k1, k2, k3 = bk[i0, p], bk[i1, p], bk[i2, p], bk[i3, p]
+        e0 = (1 << i0) - 1
+        e1 = e0 + (1 << i1)
+        e2 = e1 + (1 << i2)
+        ha, hm = _h(e0, a0, k0, vals, below, nb, n, tab)
+        la, lm = _h(e0, a1, k1, vals, below, nb, n, tab)
         area, moment = ha - la, hm - lm
-        ha, hm = _h(e1, a1, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
-        la, lm = _h(e1, a2, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+        ha, hm = _h(e1, a1, k1, vals, below, nb, n, tab)
+        la, lm = _h(e1, a2, k2, vals, below, nb, n, tab)
         area, moment = area + (ha - la), moment + (hm - lm)
-        ha, hm = _h(e2, a2, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
-        la, lm = _h(e2, a3, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+        ha, hm = _h(e2, a2, k2, vals, below, nb, n, tab)
+        la, lm = _h(e2, a3, k3, vals, below, nb, n, tab)
         area, moment = area + (ha - la), moment + (hm - lm)
-        ha, hm = _h(14, a3, vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+        ha, hm = _h(14, a3, k3, vals, below, nb, n, tab)
         area, moment = area + ha, moment + hm
         out[p] = moment / area if area != 0.0 else fallback
 
 
 @numba.njit(inline="always")
-def _centroids(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
-               below: NDArray[np.int32], b_lo: int, b_hi: int, shift: int, n_lo: int,
-               n_hi: int, n: int,
-               tab: FloatArray, fallback: float,
+def _centroids(w: FloatArray, bk: IntArray, nan: NDArray[np.bool_], vals: FloatArray,
+               below: NDArray[np.int32], nb: int, n: int, tab: FloatArray, fallback: float,
                out: FloatArray) -> None:  # pragma: no cover - compiled
-    """Per point: the (u, k) strengths w sorted descending, then `LayerCake._sum_layers`
-    over the 2u − 1 queries, in its order."""
+    """Per point: the (u, k) strengths w (buckets bk) sorted descending, then
+    `LayerCake._sum_layers` over the 2u − 1 queries, in its order."""
     u, k = w.shape
     ws = np.empty(u)
     ms = np.empty(u, dtype=np.int64)
@@ -231,18 +244,19 @@ def _centroids(w: FloatArray, nan: NDArray[np.bool_], vals: FloatArray,
                 ms[j] = ms[j - 1]
                 j -= 1
             ws[j] = v
-            ms[j] = 1 << s
-        mask = ms[0]
-        ha, hm = _h(mask - 1, ws[0], vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+            ms[j] = s
+        mask = 1 << ms[0]
+        ha, hm = _h(mask - 1, ws[0], bk[ms[0], p], vals, below, nb, n, tab)
         area = moment = 0.0
         for j in range(1, u):
-            la, lm = _h(mask - 1, ws[j], vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+            kj = bk[ms[j], p]
+            la, lm = _h(mask - 1, ws[j], kj, vals, below, nb, n, tab)
             if j == 1:
                 area, moment = ha - la, hm - lm
             else:
                 area, moment = area + (ha - la), moment + (hm - lm)
-            mask |= ms[j]
-            ha, hm = _h(mask - 1, ws[j], vals, below, b_lo, b_hi, shift, n_lo, n_hi, n, tab)
+            mask |= 1 << ms[j]
+            ha, hm = _h(mask - 1, ws[j], kj, vals, below, nb, n, tab)
         if u == 1:
             area, moment = ha, hm
         else:

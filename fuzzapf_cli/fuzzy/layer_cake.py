@@ -42,7 +42,7 @@ class SortedRows:
     the callers' arithmetic turns it into NaN).
     """
 
-    __slots__ = ("_below", "_b_hi", "_b_lo", "_n", "_n_hi", "_n_lo", "_rows", "_shift",
+    __slots__ = ("_b_hi", "_b_lo", "_below", "_n", "_n_hi", "_n_lo", "_rows", "_shift",
                  "_steps")
 
     #: Budget of bucket-table entries (int32), over all rows.
