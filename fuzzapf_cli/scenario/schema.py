@@ -223,9 +223,30 @@ class Obstacle(Model):
             if self.position is None:  # the reference point: the mean of the vertices
                 c = v.mean(axis=0)
                 object.__setattr__(self, "position", (float(c[0]), float(c[1])))
-        elif self.map is not None and self.position is None:
-            object.__setattr__(self, "position", (0.0, 0.0))
+        elif self.map is not None:
+            self._static_map()
         return self
+
+    def _static_map(self) -> None:
+        """A map stands where its map.yaml's origin puts it and does not move (the field is
+        computed once); its influence may be given on the obstacle or in `map`, not both
+        differently (the obstacle's `influence` is the one the planners read)."""
+        assert self.map is not None
+        moving = [k for k in ("velocity", "acceleration") if getattr(self, k) != (0.0, 0.0)]
+        if self.velocity_schedule:
+            moving.append("velocity_schedule")
+        if moving:
+            raise Located([((moving[0],), "a map is static: its walls stand where its "
+                            "map.yaml's origin puts them")])
+        if self.position not in (None, (0.0, 0.0)):
+            raise Located([(("position",), "a map is placed by its map.yaml's origin; leave "
+                            "position out")])
+        object.__setattr__(self, "position", (0.0, 0.0))
+        if "influence" in self.map.model_fields_set:
+            if "influence" in self.model_fields_set and self.influence != self.map.influence:
+                raise Located([(("influence",), f"is {self.influence:g} here and "
+                                f"{self.map.influence:g} in map.influence; give it once")])
+            object.__setattr__(self, "influence", self.map.influence)
 
     @field_validator("velocity_schedule")
     @classmethod
@@ -443,6 +464,19 @@ class Scenario(Model):
         "the last obstacle, named 'map'.")
     planner: Planner = Field(default_factory=Planner)
     expect: Expect = Field(default_factory=Expect)
+
+    @model_validator(mode="after")
+    def _one_map(self) -> Scenario:
+        maps: list[tuple[str | int, ...]] = [("obstacles", i, "map")
+                                             for i, ob in enumerate(self.obstacles)
+                                             if ob.map is not None]
+        if self.map is not None:
+            maps.append(("map",))
+        if len(maps) > 1:
+            first = "map" if maps[0] == ("map",) else f"obstacles[{maps[0][1]}].map"
+            raise Located([(maps[1], f"a scenario has at most one map; {first} is one "
+                            "already")])
+        return self
 
     @model_validator(mode="after")
     def _geometry(self) -> Scenario:
