@@ -368,3 +368,37 @@ def test_an_obstacle_maps_influence_is_the_one_the_planners_read(tmp_path: Path)
     top = _parse(MAP_HEAD + f"map: {{yaml: {DEAD_END}, influence: 1.5}}\n")
     again = parse_scenario(yaml_text(top.model_dump(mode="json")), "again.yaml")
     assert again.obstacles[-1].influence == 1.5 and again.obstacles[-1].position == (0, 0)
+
+
+@pytest.mark.parametrize(("ref", "message"), [
+    ("''", r"s\.yaml:3:13: map\.yaml: must name a map\.yaml file"),
+    ("'.'", r"s\.yaml:3:13: map\.yaml: '.*' is a folder, not a map\.yaml file"),
+])
+def test_a_map_path_that_names_no_file(tmp_path: Path, ref: str, message: str) -> None:
+    with pytest.raises(ScenarioError, match=message):
+        parse_scenario(MAP_HEAD + f"map: {{yaml: {ref}}}\n", str(tmp_path / "s.yaml"))
+
+
+def test_a_segment_of_three_points_says_points() -> None:
+    with pytest.raises(ScenarioError, match=r"obstacles\[0\]\.segment: must have exactly 2 "
+                       r"points, got 3"):
+        _parse(HEAD + "  - {segment: [[0, 3], [1, 3], [2, 3]]}\n")
+    with pytest.raises(ScenarioError, match=r"obstacles\[0\]\.segment\[1\]: must have "
+                       r"exactly 2 numbers, got 3"):
+        _parse(HEAD + "  - {segment: [[0, 3], [1, 3, 4]]}\n")
+
+
+def test_image_paths_absolute_and_relative(tmp_path: Path) -> None:
+    """map_server's rule: an absolute image path as is, else relative to the map.yaml's
+    folder (not the working directory, no `~`)."""
+    sub = tmp_path / "a"
+    sub.mkdir()
+    (sub / "m.pgm").write_bytes(b"P5 2 1 255\n\x00\xff")
+    y = tmp_path / "m.yaml"
+    y.write_text(BASE.replace("image: m.pgm", f"image: {sub / 'm.pgm'}"))
+    assert load_map(y).cells.tolist() == [[100, 0]]
+    y.write_text(BASE.replace("image: m.pgm", "image: a/m.pgm"))
+    assert load_map(y).cells.tolist() == [[100, 0]]
+    y.write_text(BASE.replace("image: m.pgm", "image: a"))
+    with pytest.raises(ScenarioError, match=r"m\.yaml:1:8: image: a: "):
+        load_map(y)

@@ -104,7 +104,9 @@ def _read_maps(scn: Scenario, base: Path) -> tuple[Scenario, list[tuple[Loc, str
         ref = Path(ob.map.yaml).expanduser()
         where = (ref if ref.is_absolute() else base / ref).resolve()
         if not where.is_file():
-            return scn, [(sources[i], f"no such map file {str(where)!r}")]
+            why = (f"{str(where)!r} is a folder, not a map.yaml file" if where.is_dir()
+                   else f"no such map file {str(where)!r}")
+            return scn, [(sources[i], why)]
         new = ob.model_copy(update={"map": ob.map.model_copy(update={"yaml": str(where)})})
         new._body, new._map_files = _grid(where, ob.map.unknown, scn.units.meters_per_unit)
         obstacles[i] = new

@@ -127,6 +127,13 @@ class MapRef(Model):
     unknown: Literal["occupied", "free"] = Field(
         "occupied", description="What unknown cells (and the world beyond the map) are.")
 
+    @field_validator("yaml")
+    @classmethod
+    def _names_a_file(cls, v: str) -> str:
+        if not v.strip():
+            raise ValueError("must name a map.yaml file")
+        return v
+
 
 #: The obstacle keys that give a body other than a disc, and whether the outline is closed.
 SHAPE_KEYS: dict[str, bool] = {"segment": False, "polyline": False, "polygon": True,

@@ -49,6 +49,14 @@ def _models_at(loc: Loc) -> list[type[BaseModel]]:
     return [t for t in current if isinstance(t, type) and issubclass(t, BaseModel)]
 
 
+def _items(given: Any) -> str:
+    """What a fixed-length list holds, for its message: numbers ([x, y]) or points (a
+    segment's [[x1, y1], [x2, y2]])."""
+    if isinstance(given, list) and given and all(isinstance(g, list) for g in given):
+        return "points"
+    return "numbers"
+
+
 def _message(err: dict[str, Any], loc: Loc, data_here: Any) -> str:
     kind, ctx = err["type"], err.get("ctx") or {}
     if kind == "extra_forbidden":
@@ -59,7 +67,7 @@ def _message(err: dict[str, Any], loc: Loc, data_here: Any) -> str:
         return "required key is missing"
     if kind == "short_tuple":
         got = err["input"]
-        return f"must have exactly {ctx['want']} numbers, got {len(got)}: {got!r}"
+        return f"must have exactly {ctx['want']} {_items(got)}, got {len(got)}: {got!r}"
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
               "less_than_equal": "<="}[kind]
@@ -72,7 +80,8 @@ def _message(err: dict[str, Any], loc: Loc, data_here: Any) -> str:
         return f"must be {want}, got {err['input']!r}"
     if kind in ("too_long", "too_short") and ctx.get("field_type") == "Tuple":
         n = ctx.get("max_length") or ctx.get("min_length")
-        return f"must have exactly {n} numbers, got {len(data_here or [])}: {err['input']!r}"
+        return (f"must have exactly {n} {_items(data_here)}, got {len(data_here or [])}: "
+                f"{err['input']!r}")
     if kind in ("too_long", "too_short") and isinstance(data_here, list):
         want = ctx.get("max_length") if kind == "too_long" else ctx.get("min_length")
         return f"must have {'at most' if kind == 'too_long' else 'at least'} {want} items, " \
