@@ -12,6 +12,12 @@ pixel exactly as ROS 1 `map_server` does (image_loader.cpp, docs/model.md "Maps"
   occ < free_thresh → free (0), else unknown (−1) in `trinary` mode or for a transparent
   pixel, else 99·(occ − free_thresh)/(occupied_thresh − free_thresh) in `scale` mode.
 
+The channels are the ones map_server's SDL_image gives: grey + alpha is expanded to RGBA
+(the grey counted three times), 16-bit samples keep their high byte, a PGM maxval below 255
+is scaled up in integers. Two deviations (docs/model.md): a palette image is read by its
+colours (SDL_image hands map_server the palette indices), and an image without alpha has
+alpha 255 (map_server reads its last colour channel as alpha).
+
 Rows are stored bottom-up (row 0 is the image's last line), so cell (i, j) covers
 [origin + i·res, origin + (i+1)·res] in x (and j in y), as in a ROS OccupancyGrid.
 """
@@ -21,17 +27,27 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import BeforeValidator, Field, ValidationError, field_validator, model_validator
 
 from .base import Model, Num, Positive
 from .problems import Located, Problem, ScenarioError
 from .yaml12 import Marked, compose
 
 Fraction = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0.0, le=1.0)]
+
+
+def _zero_or_one(value: Any) -> bool:
+    """`negate`: 0 or 1 as map_server writes it, or false/true (nav2 reads either)."""
+    if isinstance(value, bool) or (isinstance(value, int) and value in (0, 1)):
+        return bool(value)
+    raise ValueError(f"must be 0 or 1 (or false, true), got {value!r}")
+
+
+Flag = Annotated[bool, BeforeValidator(_zero_or_one)]
 
 OCCUPIED, FREE, UNKNOWN = 100, 0, -1
 
@@ -44,7 +60,7 @@ class MapYaml(Model):
     origin: tuple[Num, Num, Num] = Field(
         description="Pose [x, y, yaw] of the lower-left corner of the lower-left pixel, "
         "metres and radians (counter-clockwise).")
-    negate: Literal[0, 1] | bool = Field(0, description="1: white is occupied, black free.")
+    negate: Flag = Field(False, description="1: white is occupied, black free.")
     occupied_thresh: Fraction = Field(description="occ above this: occupied.")
     free_thresh: Fraction = Field(description="occ below this: free.")
     mode: Literal["trinary", "scale", "raw"] = Field("trinary")
@@ -108,8 +124,10 @@ def _problem(path: Path, marked: Marked, key: str, message: str) -> Problem:
 def read_pgm(data: bytes) -> NDArray[np.float64]:
     """Pixels of a binary (P5) or ASCII (P2) PGM as floats on 0–255 (rows top-down).
 
-    Raises ValueError with what is wrong. A maxval other than 255 is rescaled to 0–255;
-    16-bit P5 samples are big-endian (the Netpbm definition)."""
+    Raises ValueError with what is wrong. A maxval below 255 is scaled up as map_server's
+    image loader (SDL_image) does, in integers: ⌊v·255/maxval⌋; a maxval above 255 (which
+    map_server cannot read; 16-bit P5 samples are big-endian, the Netpbm definition) is
+    read as nav2's loader does, v·255/maxval: the shade v/maxval kept exactly."""
     magic = data[:2]
     if magic not in (b"P5", b"P2"):
         raise ValueError(f"not a PGM image (starts with {data[:2]!r}, expected P5 or P2)")
@@ -142,6 +160,8 @@ def read_pgm(data: bytes) -> NDArray[np.float64]:
     if (px > maxval).any():
         raise ValueError(f"PGM has samples above its maxval {maxval}")
     px = px.reshape(height, width)
+    if maxval < 255:
+        return np.floor_divide(px * 255.0, maxval)  # exact: integers far below 2^53
     return px if maxval == 255 else px * (255.0 / maxval)
 
 
@@ -163,14 +183,21 @@ def _decode_image(data: bytes) -> tuple[NDArray[np.float64], bool]:
                 img = img.convert("RGBA" if "transparency" in img.info else "RGB")
             elif img.mode == "1":
                 img = img.convert("L")
+            elif img.mode == "LA":
+                # SDL_image expands grey + alpha to RGBA (png_set_gray_to_rgb): the grey
+                # counts three times in trinary mode's average with the alpha
+                img = img.convert("RGBA")
             if img.mode in ("I;16", "I;16B", "I;16L", "I"):
                 px = np.asarray(img, dtype=np.float64)
-                top = 65535.0 if img.mode.startswith("I;16") else max(float(px.max()), 1.0)
-                return (px * (255.0 / top))[..., None], False
-            if img.mode not in ("L", "LA", "RGB", "RGBA"):
+                if px.size and (px.min() < 0 or px.max() > 65535):
+                    raise ValueError(f"{img.mode} samples outside 0–65535; map images have "
+                                     "8 or 16 bits per sample")
+                # 16 bits to 8 as SDL_image has libpng do it (png_set_strip_16): the high byte
+                return np.floor_divide(px, 256.0)[..., None], False
+            if img.mode not in ("L", "RGB", "RGBA"):
                 img = img.convert("RGBA" if "A" in img.mode else "RGB")
             px = np.asarray(img, dtype=np.float64)
-            alpha = img.mode in ("LA", "RGBA")
+            alpha = img.mode == "RGBA"
     except OSError as exc:
         raise ValueError(f"not an image Pillow can read ({exc})") from None
     return (px[..., None] if px.ndim == 2 else px), alpha

@@ -222,7 +222,7 @@ class Obstacle(Model):
         if out is not None:
             v, closed = out
             key = given[0]
-            if closed and abs(geometry.polygon.signed_area(v)) <= 1e-12:
+            if closed and _on_one_line(v):
                 raise Located([((key,), "the polygon has no area (its vertices are on one "
                                 "line); use polyline for walls")])
             if not closed and np.all(np.hypot(*np.diff(v, axis=0).T) == 0.0):
@@ -511,7 +511,8 @@ def body_problems(scn: Scenario, indices: list[int]) -> list[tuple[tuple[str | i
         if gap <= 0:
             how = f"bodies overlap by {-gap:.3g} units" if gap < 0 else "bodies touch"
             problems.append((("robot", "start"), f"robot starts inside {label}{at}: {how}"))
-        goal_gap = float(body.clearance(np.array([[gx - ox, gy - oy]]))[0][0])
+        # + 0.0: a goal on a closed outline's edge is −0 inside the rule, "0 units" in words
+        goal_gap = float(body.clearance(np.array([[gx - ox, gy - oy]]))[0][0]) + 0.0
         static = (ob.velocity == (0.0, 0.0) and not ob.velocity_schedule
                   and ob.acceleration == (0.0, 0.0))
         if goal_gap < 0.0:
@@ -521,7 +522,9 @@ def body_problems(scn: Scenario, indices: list[int]) -> list[tuple[tuple[str | i
                  f"its influence is allowed, inside its body it is unreachable")
             )
         elif (static and scn.goal.velocity == (0.0, 0.0) and scn.goal.acceleration == (0.0, 0.0)
-              and goal_gap < scn.robot.radius - scn.goal.tolerance):
+              and goal_gap <= scn.robot.radius - scn.goal.tolerance):
+            # reached is distance ≤ tolerance, contact ρ ≤ 0: at the gap r − tol exactly
+            # (a goal on a wall with tolerance = radius) the robot reaches it only touching
             problems.append(
                 (("goal", "position"),
                  f"goal is {goal_gap:.3g} units from the body of {label}: the robot "
@@ -529,6 +532,20 @@ def body_problems(scn: Scenario, indices: list[int]) -> list[tuple[tuple[str | i
                  f"{scn.goal.tolerance:g} without touching it")
             )
     return problems
+
+
+def _on_one_line(v: np.ndarray) -> bool:
+    """Whether the points (n, 2) lie on one straight line, to rounding relative to their
+    extent. (Not a zero signed area: a self-crossing outline such as a bowtie has lobes
+    of opposite orientation whose signed areas cancel, yet has an inside by the even-odd
+    rule.)"""
+    rel = v - v[0]
+    far = rel[np.argmax(np.hypot(rel[:, 0], rel[:, 1]))]
+    length = float(np.hypot(*far))
+    if length == 0.0:
+        return True
+    off = np.abs(far[0] * rel[:, 1] - far[1] * rel[:, 0]) / length  # distance from the line
+    return bool(off.max() <= 1e-12 * length)
 
 
 def _obstacle_label(i: int, ob: Obstacle) -> str:
