@@ -402,3 +402,29 @@ def test_image_paths_absolute_and_relative(tmp_path: Path) -> None:
     y.write_text(BASE.replace("image: m.pgm", "image: a"))
     with pytest.raises(ScenarioError, match=r"m\.yaml:1:8: image: a: "):
         load_map(y)
+
+
+# ----------------------------------------------------------------- sweeps keep the map
+
+
+@pytest.mark.parametrize("draws", [
+    "random:\n  obstacles: {count: [1, 2], radius: [0.3, 1.0], speed: [0.0, 0.2], "
+    "region: [[30, 10], [70, 50]], influence: [2, 3]}\n",
+    "kinds: [random_walls]\nrandom:\n  robot.start: [[12, 25], [18, 35]]\n",
+])
+def test_a_sweep_over_a_map_base_keeps_the_map(tmp_path: Path, draws: str) -> None:
+    """The map is the world the obstacles are drawn into: a base with a map lost it
+    whenever a sweep drew the obstacles (`random.obstacles` replaced the base's, `kinds:`
+    put a generator's in their place), so dead_end_map's trap was gone from every world."""
+    from fuzzapf_cli.sweep.draw import Plan
+
+    base = Path(__file__).resolve().parents[1] / "scenarios" / "dead_end_map.yaml"
+    f = tmp_path / "s.yaml"
+    f.write_text(f"name: m\nbase: {base}\nepisodes: 2\nseed: 3\nplanners: [fuzzy]\n{draws}")
+    plan = Plan.load(f)
+    for i in range(2):
+        scn = plan.scenario(plan.episode(i), 0)
+        maps = [ob for ob in scn.obstacles if ob.map is not None]
+        assert len(maps) == 1 and scn.obstacles[-1] is maps[0]
+        assert maps[0].map.yaml == str(base.parent / "maps" / "dead_end" / "map.yaml")
+        assert len(scn.obstacles) > 1  # and the drawn ones beside it

@@ -188,6 +188,8 @@ class Plan:
         rng = self.rng(i)
         redraws = dict.fromkeys(REASONS, 0)
         last = ""
+        # a base's map stays whatever else is drawn (kinds' worlds, random.obstacles)
+        maps = [o for o in self.base.get("obstacles", []) if o.get("map")]
         for _ in range(spec.redraw_limit):
             data = {k: self.base[k] for k in ("robot", "goal", "obstacles") if k in self.base}
             drawn: dict[str, Any] = {}
@@ -215,6 +217,8 @@ class Plan:
                 set_path(data, key, value)
                 drawn.update(_columns(key, value))
             data.setdefault("obstacles", [])
+            if maps:  # the world the obstacles are drawn into: kept, last, as loaded
+                data["obstacles"] = [o for o in data["obstacles"] if not o.get("map")] + maps
             reason = _world_problem(data)
             if reason is None:
                 ep = Episode(i, data, drawn, redraws)
