@@ -66,8 +66,9 @@ class OrcaShapes(FuzzapfError, ValueError):
 class OrcaSolver:
     """One RVO2 simulator: the robot (agent 0), an agent per disc obstacle and the static
     polygon obstacles (fixed when it is made). It serves one episode of a run at a time
-    (`configure` sets its bodies and limits) and writes into RVO2 only what changed since
-    its last call (`forget`: everything, at the next call)."""
+    (`configure` sets its bodies and limits). Among discs only it writes into RVO2 only
+    what changed since its last call (`forget`: everything, at the next call); with
+    polygons, every obstacle agent's state at every call (`velocity`)."""
 
     def __init__(self, discs: NDArray[np.intp], k: int, polygons: list[tuple[int, FloatArray]],
                  dt: float, cfg: Any) -> None:
