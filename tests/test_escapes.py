@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzapf_cli import escapes
-from fuzzapf_cli.engine import simulate
+from fuzzapf_cli.engine import motion_of, simulate, simulate_lockstep
 from fuzzapf_cli.geometry import base as gb
 from fuzzapf_cli.geometry import grid as gg
 from fuzzapf_cli.geometry import polygon as gp
@@ -265,3 +265,49 @@ def test_wall_follow_keeps_its_side_out_of_a_deep_trap(monkeypatch) -> None:
     assert len(sides) >= 2 and len({s for _, s in sides}) == 1, sides
     turns = [float(a @ b) for (_, a), (_, b) in itertools.pairwise(steered)]
     assert min(turns) > -0.5  # no step reverses the one before
+
+
+U_ROBOT = "robot: {start: [0, 0], velocity: [0.5, 0.0], radius: 0.5}"
+
+
+def test_the_engine_moves_an_escaping_robot_by_the_step_the_guard_checked(monkeypatch) -> None:
+    """In the engine (alone and in lockstep), on a differential-drive and on an
+    acceleration-limited robot in the U: every escape step the robot takes is the
+    displacement the guard checked for the direction it chose (the guard is handed the
+    model's step for that episode's row and its velocity now)."""
+    from fuzzapf_cli.engine import escape as engine_escape
+
+    checked: list[tuple[int, np.ndarray, np.ndarray]] = []
+    at_step = [0]
+    steer, phase = escapes.Escape.steer, engine_escape._EscapeState.steer
+
+    def spy_phase(self, planner, eps, s, live, total):  # type: ignore[no-untyped-def]
+        at_step[0] = s.step
+        return phase(self, planner, eps, s, live, total)
+
+    def spy(self, x, goal, rho, n_hat, rho0, toward, sweep, step):  # type: ignore[no-untyped-def]
+        d = steer(self, x, goal, rho, n_hat, rho0, toward, sweep, step)
+        if d is not None:
+            assert callable(step)
+            checked.append((at_step[0], x.copy(), step(d[None])[0]))
+        return d
+
+    monkeypatch.setattr(escapes.Escape, "steer", spy)
+    monkeypatch.setattr(engine_escape._EscapeState, "steer", spy_phase)
+    text = (bundled_scenarios()["u_trap"]).read_text()
+    robots = [U_ROBOT[:-1] + ", kinematics: {model: diff_drive, max_omega: 0.3, max_accel: 0.25}}",
+              U_ROBOT[:-1] + ", max_accel: 0.1}"]
+    for robot in robots:
+        scn = parse_scenario(text.replace(U_ROBOT, robot), "u.yaml")
+        other = parse_scenario(text.replace(U_ROBOT, robot.replace("[0, 0]", "[0, 1]")), "u.yaml")
+        for together in (False, True):
+            checked.clear()
+            runs = (simulate_lockstep([scn, other], "fuzzy+wall_follow") if together
+                    else [simulate(scn, "fuzzy+wall_follow")])
+            m = motion_of(scn).m
+            assert len(checked) > 20
+            for step, x, disp in checked:
+                (run,) = [r for r in runs if len(r.record.robot) > step + 1
+                          and np.allclose(r.record.robot[step] * m, x, rtol=0, atol=1e-9)]
+                moved = (run.record.robot[step + 1] - run.record.robot[step]) * m
+                np.testing.assert_allclose(moved, disp, rtol=0, atol=1e-9)
