@@ -214,6 +214,34 @@ def test_discs_drawn_onto_walls_and_polygons_are_redrawn(write: Callable[..., Pa
     assert redrawn > 0
 
 
+def test_mixed_bodies_in_another_order_are_not_stacked(cli: Callable[..., Any],
+                                                      write: Callable[..., Path],
+                                                      tmp_path: Path) -> None:
+    """Worlds of walls, polygons and drawn discs: episodes with as many obstacles but their
+    kinds in another order advance in separate lockstep groups (stacking them failed: an
+    internal error), and their rows are their own runs'."""
+    p = write("""\
+        episodes: 24
+        seed: 4
+        planners: [traditional]
+        kinds: [random_walls, random_polygons]
+        random:
+          obstacles: {count: [0, 3], radius: [0.3, 0.8], region: [[0, 0], [40, 40]],
+                      influence: [1, 3]}
+          sim.max_steps: [20, 40]
+        """)
+    plan = Plan.load(p)
+    layouts = {}
+    for i in range(24):
+        scn = plan.scenario(plan.episode(i), 0)
+        layouts.setdefault(len(scn.obstacles), set()).add(tuple(o.kind for o in scn.obstacles))
+    assert any(len(v) > 1 for v in layouts.values())  # the input that failed
+    rows = run_task(plan, Task.one("traditional", 0, tuple(range(24))))
+    assert all(r["outcome"] != "error" for r in rows)
+    for r in rows[:3]:
+        _replays(cli, p, r, tmp_path / f"ep{r['episode']}.yaml")
+
+
 def test_a_map_base_sweeps_and_replays(cli: Callable[..., Any], write: Callable[..., Path],
                                        tmp_path: Path) -> None:
     """A base with a ROS map (`map:`): its walls are read for every drawn world, a start

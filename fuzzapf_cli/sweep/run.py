@@ -113,8 +113,9 @@ def log_path(log_dir: Path, plan: Plan, episode: int, g: int, planner: str) -> P
 
 def _structure(scn: Any) -> tuple[Any, ...]:
     """What episodes advanced in lockstep must share (`engine.lockstep_key`), and the
-    obstacles' kinds, whose shapes are stacked over the episodes."""
-    return (lockstep_key(scn), tuple(type(o).__name__ for o in scn.obstacles))
+    obstacles' kinds in order (disc, polygon, map; and the class, which may bring a shape of
+    its own), whose shapes are stacked over the episodes."""
+    return (lockstep_key(scn), tuple((type(o).__name__, o.kind) for o in scn.obstacles))
 
 
 def _alone(scn: Any, planner: Any) -> tuple[Any, str | None]:
