@@ -370,6 +370,29 @@ def test_lockstep_episodes_equal_their_own_runs(planner):
     assert len(steps) > 1  # they ended at different steps: the others went on without them
 
 
+@pytest.mark.parametrize("moving", [False, True])
+def test_lockstep_metrics_of_static_and_moving_clutter_are_each_runs_bit_for_bit(moving):
+    """Clutter of static obstacles (none ever moves: the tally's swept check takes the
+    obstacles as they stand) or moving ones, goals reached, stuck runs and timeouts mixed:
+    every metric `lockstep_metrics` tallies equals the episode's own `simulate`, bit for bit
+    (att_dominance needs the potentials: None)."""
+    from fuzzapf_cli.engine import lockstep_metrics
+
+    rng = np.random.default_rng(7 + moving)
+    scns = [_scn(obstacles=[
+        {"position": rng.uniform([3, -4], [15, 4]).tolist(), "radius": float(rng.uniform(0.3, 1)),
+         "influence": float(rng.uniform(2, 5)),
+         "velocity": (rng.uniform(-0.3, 0.3, 2) if moving else np.zeros(2)).tolist()}
+        for _ in range(4)], sim={"max_steps": int(rng.integers(30, 120))},
+        goal={"position": rng.uniform([18, -3], [22, 3]).tolist()}) for _ in range(40)]
+    tallied = lockstep_metrics(scns, "traditional")
+    for scn, got in zip(scns, tallied, strict=True):
+        want = simulate(scn, "traditional").metrics.to_dict()
+        want["att_dominance"] = None
+        assert got.to_dict() == want
+    assert len({m.outcome for m in tallied}) > 1
+
+
 def test_lockstep_refuses_episodes_of_different_structure():
     from fuzzapf_cli.engine import simulate_lockstep
 

@@ -79,7 +79,9 @@ class _Tally:
         rho = rho.reshape(len(self.clear), -1)
         bound = self.clear * self.m
         slack = eps.closing_obs + 1e-9 * (np.abs(bound) + eps.closing_obs)  # rounding
-        cand = rho - slack[:, None] < bound[:, None]
+        # (ρ < bound + slack rather than ρ − slack < bound: one pass over the pairs fewer,
+        # the two differing by rounding only, far inside the slack's margin)
+        cand = rho < (bound + slack)[:, None]
         if not cand.any():
             self.pending = None
             return
@@ -101,11 +103,10 @@ class _Tally:
         self.path += length
         moving = length > 0
         heading = np.arctan2(seg[:, 1], seg[:, 0])
-        with np.errstate(invalid="ignore"):
-            dh = np.abs(wrap_angle(heading - self.heading))
-        turned = moving & ~np.isnan(self.heading)
+        dh = np.abs(wrap_angle(heading - self.heading))  # NaN before a first heading (quiet)
+        turned = moving & (self.heading == self.heading)  # (not NaN)
         if turned.any():
-            self.turn += np.where(turned, dh, 0.0)
+            np.add(self.turn, dh, out=self.turn, where=turned)
             self.osc += turned & (dh > OSCILLATION_ANGLE)
         self.heading = np.where(moving, heading, self.heading)
         if self.pending is not None:
@@ -124,9 +125,11 @@ class _Tally:
             low = gap.reshape(len(rows), -1).min(axis=-1)
             self.clear[rows] = np.minimum(self.clear[rows], low)
             return
-        o1 = _pairs(s.obs, rows, cols) / self.m[rows, None]
         rel = x0 - o0
-        disp = (xs[rows] - x0) - (o1 - o0)
+        if s.still:  # the obstacles stayed: (xs − x0) − 0, bit for bit
+            disp = xs[rows] - x0
+        else:
+            disp = (xs[rows] - x0) - (_pairs(s.obs, rows, cols) / self.m[rows, None] - o0)
         bodies = self.bodies.take(self.episode[rows] * self.k + cols)
         if isinstance(radius, float):
             gap, _ = bodies.swept_gap(rel[None], disp[None], radius)
@@ -143,7 +146,7 @@ class _Tally:
         rows = np.fromiter(ended, dtype=np.int64, count=len(ended))
         values = (s.x[rows], s.goal[rows], s.obs[rows], self.force[rows], self.path[rows],
                   self.turn[rows], self.clear[rows] if self.k else 0.0)
-        if not all(np.isfinite(a).all() for a in values):
+        if not np.isfinite(np.concatenate([np.ravel(a) for a in values])).all():
             raise SimulationError("the state, the force or a metric became non-finite (the "
                                   "scenario's gains or lengths overflow double precision); "
                                   "use smaller values")

@@ -70,9 +70,9 @@ def kinematics(eps: Episodes, s: State, v: FloatArray, goal_moves: bool) -> None
         s.vel_version += 1
 
 
-# the step's start: step, x, goal, the obstacles (of the rows `near` only, if not None) and
-# the rows whose obstacles phase 4a checks (None: all)
-Before = tuple[int, FloatArray, FloatArray, FloatArray, "IntArray | None"]
+# the step's start: step, x, goal, the obstacles (None when phase 4a does not run; of the
+# rows `near` only, if not None) and the rows whose obstacles phase 4a checks (None: all)
+Before = tuple[int, FloatArray, FloatArray, "FloatArray | None", "IntArray | None"]
 
 
 def near_rows(eps: Episodes, near: FloatArray) -> IntArray | None:

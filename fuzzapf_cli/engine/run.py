@@ -205,7 +205,7 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
                 tally.take(keep)
             total, rho = _keep(total, keep), _keep(rho, keep)
             near = None if near is None else near[keep]
-            f_mag = _norms(total)
+            f_mag = f_mag[keep]  # (several episodes: an array)
             rmin = float(rho.min()) if k else math.inf
         if escapes.active:  # phase 1b: an escaping episode moves as its strategy says
             total = escapes.steer(planner, eps, s, live, total)
@@ -219,9 +219,13 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
             tally.before_step(eps, s, rho)
         rows = (near_rows(eps, rho.min(axis=-1) if near is None else near)
                 if sweep_obs and eps.one is None else None)
-        before = ((step, s.x.copy(), s.goal.copy(),
-                   s.obs.copy() if rows is None else s.obs[rows], rows)
-                  if sweep_obs or sweep_goal else None)
+        before = None
+        if sweep_obs or sweep_goal:  # (the obstacles only for phase 4a; a goal that phase 3
+            # leaves where it is is not copied)
+            before = (step, s.x.copy(),
+                      s.goal.copy() if goal_moves or eps.accel is not None else s.goal,
+                      None if not sweep_obs else s.obs.copy() if rows is None else s.obs[rows],
+                      rows)
         kinematics(eps, s, v, goal_moves)  # phase 3
         if tally is not None:
             tally.moved(eps, s)
