@@ -61,6 +61,69 @@ def floor(episodes: int, k: int, steps: int) -> float:
     return episodes * steps / (time.perf_counter() - t0)
 
 
+def floor_on(live: list[int], k: int) -> float:
+    """Episode-steps/s of the same bare loop as `floor` on a live-episode profile: step i
+    advances the first live[i] episodes only (views: no compaction cost). The work shrinks
+    as episodes end, the numpy calls per step do not: what the floor itself would make of a
+    sweep whose episodes last different numbers of steps."""
+    rng = np.random.default_rng(0)
+    n = live[0]
+    x0 = np.zeros((n, 2))
+    goal0 = np.tile([250.0, 0.0], (n, 1))
+    ang = rng.uniform(0, 2 * np.pi, (n, k))
+    obs0 = np.stack([50 + 12 * np.cos(ang), 12 * np.sin(ang)], axis=-1)
+    r, rho0, xi, eta, speed = 0.25, 1e4, 100.0, 50.0, 0.125
+    x = x0
+    t0 = time.perf_counter()
+    for e in live:
+        x, goal, obs = x[:e], goal0[:e], obs0[:e]
+        d = x[:, None, :] - obs
+        dist = np.hypot(d[..., 0], d[..., 1])
+        rho = dist - r
+        mag = eta * (1 / rho - 1 / rho0) / rho**2
+        rep = (mag / dist)[..., None] * d
+        f = -xi * (x - goal) + rep.sum(axis=1)
+        x = x + f * (speed / np.hypot(f[:, 0], f[:, 1]))[:, None]
+    return sum(live) / (time.perf_counter() - t0)
+
+
+def live_profile(scns: list[Scenario]) -> list[int]:
+    """How many of `scns` are live at each row of their lockstep run (traditional)."""
+    rows = np.array([m.steps + 1 for m in engine.lockstep_metrics(scns, "traditional")])
+    return [int((rows > i).sum()) for i in range(int(rows.max()))]
+
+
+def explain_clutter(scns: list[Scenario], k: int, full: float) -> None:
+    """Where a clutter sweep's lockstep time goes beside the forces: the floor on the same
+    live-episode profile, and the set-up from the scenario objects (CPU time, best of 5)."""
+    from fuzzapf_cli.engine.state import _setup
+
+    live = live_profile(scns)
+    on = max(floor_on(live, k) for _ in range(3))
+    setup = run = math.inf
+    rows: list[float] = []
+    for _ in range(5):
+        c0 = time.process_time()
+        _setup(scns, True, [], recorded=False)
+        setup = min(setup, time.process_time() - c0)
+        marks: list[float] = []
+        c0 = time.process_time()
+        engine.lockstep_metrics(scns, "traditional", progress=lambda i, n, at=marks:
+                                at.append(time.process_time()))
+        if time.process_time() - c0 < run:
+            run, rows = time.process_time() - c0, list(np.diff(marks))  # row i-1 -> row i
+    few = [i for i in range(1, len(live)) if live[i] < live[0] / 10]
+    tail = sum(rows[i - 1] for i in few)
+    print(f"typical clutter: {live[0]:,} episodes live at first, {len(live)} rows for the "
+          f"longest, {sum(live) / live[0]:.1f} on average; the floor on that live profile "
+          f"{on:,.0f} episode-steps/s = {on / full:.2f}x the full floor. Lockstep "
+          f"(traditional, CPU, best of 5): {run * 1e3:.1f} ms, of which set-up "
+          f"{setup * 1e3:.1f} ms ({setup / run:.0%}) and the {len(few)} rows with under a "
+          f"tenth of the episodes live {tail * 1e3:.1f} ms ({tail / run:.0%}: "
+          f"{tail / max(len(few), 1) * 1e6:.0f} us a row for "
+          f"{sum(live[i] for i in few) / max(len(few), 1):.0f} episodes on average)")
+
+
 def acting(k: int, steps: int, seed: int) -> Scenario:
     """k static obstacles beside the path, influence so large that all act at every step."""
     rng = np.random.default_rng(seed)
@@ -322,6 +385,7 @@ def lockstep_against(ref: str, tmp: str, episodes: int, steps: int, k: int) -> N
         print(f"lockstep {planner}, {label}: {ref} {b / fl:.2f}x -> now {n / fl:.2f}x the "
               f"floor ({b:,.0f} -> {n:,.0f} episode-steps/s; goal >= "
               f"{0.5 if planner == 'traditional' else 0.25}x)")
+    explain_clutter(worlds["typical clutter"], k, fl)
 
 
 def main() -> None:
@@ -358,6 +422,7 @@ def main() -> None:
             rate = lockstep("fuzzy", with_tables(scns))
             print(f"lockstep fuzzy (planner.fuzzy.evaluation: table, an approximation), "
                   f"{label}: {rate:,.0f} episode-steps/s = {rate / base:.2f}x the floor")
+        explain_clutter(worlds["typical clutter"], k, base)
 
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)

@@ -294,4 +294,8 @@ def _stalls(f_mag: FloatArray | float, ref: FloatArray) -> bool:
         if f_mag > STALL_FORCE * (abs(rx) + abs(ry)) * (1.0 + 1e-9):
             return False
         return bool(f_mag <= STALL_FORCE * float(np.hypot(rx, ry)))
+    # many episodes: the same bound rules out most steps without a hypot over the rows
+    if not (f_mag <= (np.abs(ref[:, 0]) + np.abs(ref[:, 1])) * (STALL_FORCE * (1.0 + 1e-9))
+            ).any():
+        return False
     return bool((f_mag <= STALL_FORCE * _norms(ref)).any())

@@ -206,7 +206,7 @@ def _advance(scenarios: Sequence[Scenario], planner: Planner,
             total, rho = _keep(total, keep), _keep(rho, keep)
             near = None if near is None else near[keep]
             f_mag = f_mag[keep]  # (several episodes: an array)
-            rmin = float(rho.min()) if k else math.inf
+            rmin = float((rho if near is None else near).min()) if k else math.inf
         if escapes.active:  # phase 1b: an escaping episode moves as its strategy says
             total = escapes.steer(planner, eps, s, live, total)
             f_mag = _norms(total)
