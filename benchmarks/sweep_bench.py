@@ -2,7 +2,9 @@
 
 - batched floor: a bare numpy loop of the traditional force sum and a position update for
   E episodes × K obstacles at once (no records, no detectors); the lockstep engine's
-  episode-steps/s against it, traditional and fuzzy, with every obstacle acting;
+  episode-steps/s against it, traditional and fuzzy, with every obstacle acting and in a
+  typical clutter sweep, both in CPU time (best of 3; other processes' load slows a wall
+  clock far more), and where the clutter sweep's time goes (`explain_clutter`);
 - local parallelism: the same sweep with 2 workers against 1, interleaved, best of --reps
   after a warm-up, and the CPU seconds per 1,000 rows each spent (parent and workers): on a
   machine others load, the wall ratio shows the cores we got, the CPU ratio what parallelism
@@ -42,14 +44,14 @@ from fuzzapf_cli.sweep import Plan, run_sweep, summarize
 
 
 def floor(episodes: int, k: int, steps: int) -> float:
-    """Episode-steps/s of the bare batched traditional force sum (eqs 3, 4)."""
+    """Episode-steps/s (CPU time) of the bare batched traditional force sum (eqs 3, 4)."""
     rng = np.random.default_rng(0)
     x = np.zeros((episodes, 2))
     goal = np.tile([250.0, 0.0], (episodes, 1))
     ang = rng.uniform(0, 2 * np.pi, (episodes, k))
     obs = np.stack([50 + 12 * np.cos(ang), 12 * np.sin(ang)], axis=-1)
     r, rho0, xi, eta, speed = 0.25, 1e4, 100.0, 50.0, 0.125
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(steps):
         d = x[:, None, :] - obs
         dist = np.hypot(d[..., 0], d[..., 1])
@@ -58,7 +60,7 @@ def floor(episodes: int, k: int, steps: int) -> float:
         rep = (mag / dist)[..., None] * d
         f = -xi * (x - goal) + rep.sum(axis=1)
         x = x + f * (speed / np.hypot(f[:, 0], f[:, 1]))[:, None]
-    return episodes * steps / (time.perf_counter() - t0)
+    return episodes * steps / (time.process_time() - t0)
 
 
 def floor_on(live: list[int], k: int) -> float:
@@ -74,7 +76,7 @@ def floor_on(live: list[int], k: int) -> float:
     obs0 = np.stack([50 + 12 * np.cos(ang), 12 * np.sin(ang)], axis=-1)
     r, rho0, xi, eta, speed = 0.25, 1e4, 100.0, 50.0, 0.125
     x = x0
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for e in live:
         x, goal, obs = x[:e], goal0[:e], obs0[:e]
         d = x[:, None, :] - obs
@@ -84,7 +86,7 @@ def floor_on(live: list[int], k: int) -> float:
         rep = (mag / dist)[..., None] * d
         f = -xi * (x - goal) + rep.sum(axis=1)
         x = x + f * (speed / np.hypot(f[:, 0], f[:, 1]))[:, None]
-    return sum(live) / (time.perf_counter() - t0)
+    return sum(live) / (time.process_time() - t0)
 
 
 def live_profile(scns: list[Scenario]) -> list[int]:
@@ -142,12 +144,12 @@ def with_tables(scns: list[Scenario]) -> list[Scenario]:
 
 
 def lockstep(planner: str, scns: list[Scenario], eng: Any = engine) -> float:
-    """Episode-steps/s of `engine.lockstep_metrics` (of `eng`: this package's engine or a
-    base revision's), as sweeps call it."""
-    t0 = time.perf_counter()
+    """Episode-steps/s (CPU time) of `engine.lockstep_metrics` (of `eng`: this package's
+    engine or a base revision's), as sweeps call it."""
+    t0 = time.process_time()
     runs = eng.lockstep_metrics(scns, planner)
-    wall = time.perf_counter() - t0
-    return sum(m.steps for m in runs) / wall
+    cpu = time.process_time() - t0
+    return sum(m.steps for m in runs) / cpu
 
 
 def clutter(episodes: int) -> list[Scenario]:
@@ -360,7 +362,8 @@ def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
 
 def lockstep_against(ref: str, tmp: str, episodes: int, steps: int, k: int) -> None:
     """The lockstep figures of this package and of the package at git `ref`, each world set
-    run by both alternately, twice, best of each, against the floor (best of the run)."""
+    run by both alternately, three times, best of each, against the floor (best of the
+    run)."""
     from engine_bench import base_package  # the same directory
 
     pkg = base_package(ref, tmp)
@@ -374,13 +377,13 @@ def lockstep_against(ref: str, tmp: str, episodes: int, steps: int, k: int) -> N
             lockstep(planner, scns[:50])
             lockstep(planner, old[:50], pkg.engine)
             b = n = 0.0
-            for _ in range(2):
+            for _ in range(3):
                 b = max(b, lockstep(planner, old, pkg.engine))
                 n = max(n, lockstep(planner, scns))
                 fl = max(fl, floor(episodes, k, steps))
             rows.append((planner, label, b, n))
-    print(f"batched floor ({episodes} episodes x {k} obstacles), best of the run: {fl:,.0f} "
-          "episode-steps/s")
+    print(f"batched floor ({episodes} episodes x {k} obstacles), best of the run, CPU time: "
+          f"{fl:,.0f} episode-steps/s")
     for planner, label, b, n in rows:
         print(f"lockstep {planner}, {label}: {ref} {b / fl:.2f}x -> now {n / fl:.2f}x the "
               f"floor ({b:,.0f} -> {n:,.0f} episode-steps/s; goal >= "
@@ -408,14 +411,14 @@ def main() -> None:
             lockstep_against(a.base, tmp, a.episodes, a.steps, k)
     elif a.only in (None, "lockstep"):
         base = floor(a.episodes, k, a.steps)
-        print(f"batched floor ({a.episodes} episodes x {k} obstacles): {base:,.0f} "
+        print(f"batched floor ({a.episodes} episodes x {k} obstacles, CPU time): {base:,.0f} "
               "episode-steps/s")
         worlds = {"all acting": [acting(k, a.steps, i) for i in range(a.episodes)],
                   "typical clutter": clutter(a.episodes)}
         for label, scns in worlds.items():
             for planner, goal in (("traditional", 0.5), ("fuzzy", 0.25)):
                 lockstep(planner, scns[:50])  # warm-up
-                rate = max(lockstep(planner, scns) for _ in range(2))
+                rate = max(lockstep(planner, scns) for _ in range(3))
                 base = max(base, floor(a.episodes, k, a.steps))  # the floor, best of all too
                 print(f"lockstep {planner}, {label}: {rate:,.0f} episode-steps/s = "
                       f"{rate / base:.2f}x the floor (goal >= {goal}x)")
