@@ -218,10 +218,10 @@ def _cpu() -> tuple[float, float]:
     return t[0] + t[1], t[2] + t[3]
 
 
-def _tasks_alone(plan: Plan, copies: int) -> float:
-    """Wall seconds of `copies` forked processes each computing every task of `plan` (no
-    pool, no results sent, nothing written), started together: the machine's own scaling
-    for this very work, with nothing of the sweep's machinery."""
+def _tasks_alone(plan: Plan, copies: int) -> tuple[float, float]:
+    """Wall and CPU seconds of `copies` forked processes each computing every task of `plan`
+    (no pool, no results sent, nothing written), started together: the machine's own
+    scaling for this very work, with nothing of the sweep's machinery."""
     import multiprocessing as mp
 
     from fuzzapf_cli.sweep.run import all_keys, make_tasks, run_task
@@ -234,12 +234,13 @@ def _tasks_alone(plan: Plan, copies: int) -> float:
 
     ctx = mp.get_context("fork")
     procs = [ctx.Process(target=work) for _ in range(copies)]
+    c0 = _cpu()[1]
     t0 = time.perf_counter()
     for p in procs:
         p.start()
     for p in procs:
         p.join()
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, _cpu()[1] - c0
 
 
 class Tree:
@@ -286,11 +287,13 @@ def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
     per = 1000 / n_rows
     sweep_rate(plan, d / "warm.csv", workers=1)
     machine = machine_scaling()
-    best: dict[str, tuple[float, float, float]] = {}
+    best: dict[str, float] = {}  # the least wall seconds of each label's runs
+    cpu: dict[str, tuple[float, float]] = {}  # the least CPU seconds (parent, workers)
 
     def keep(label: str, wall: float, parent: float, workers: float) -> None:
-        if wall < best.get(label, (math.inf, 0.0, 0.0))[0]:
-            best[label] = (wall, parent, workers)
+        best[label] = min(wall, best.get(label, math.inf))
+        if parent + workers < sum(cpu.get(label, (math.inf, 0.0))):
+            cpu[label] = (parent, workers)
 
     def measure(label: str, **kw: object) -> None:
         c0 = _cpu()
@@ -303,21 +306,27 @@ def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
     for _ in range(reps):
         measure("1 worker", workers=1)
         measure("2 workers", workers=2)
-        keep("alone", _tasks_alone(plan, 1), 0.0, 0.0)
-        keep("two alone", _tasks_alone(plan, 2), 0.0, 0.0)
-    w1, p1, _ = best["1 worker"]
-    w2, p2, k2 = best["2 workers"]
+        keep("alone", *_tasks_alone(plan, 1), 0.0)
+        wall2, cpu2 = _tasks_alone(plan, 2)
+        keep("two alone", wall2, cpu2 / 2, 0.0)  # per copy: the same rows as one
+    w1, w2 = best["1 worker"], best["2 workers"]
     wall = w1 / w2
+    (p1, _), (p2, k2) = cpu["1 worker"], cpu["2 workers"]
     cpu1, cpu2 = p1 * per, (p2 + k2) * per
-    control = 2 * best["alone"][0] / best["two alone"][0]
+    control = 2 * best["alone"] / best["two alone"]
+    alone, two_alone = cpu["alone"][0] * per, cpu["two alone"][0] * per
     print(f"local: 1 worker {n_rows / w1:,.1f} rows/s, 2 workers {n_rows / w2:,.1f} rows/s = "
           f"{wall:.2f}x wall (goal >= 1.8x; best of {reps}, interleaved); CPU s per 1,000 "
-          f"rows: 1 worker {cpu1:.3f}, 2 workers {cpu2:.3f} (parent {p2 * per:.3f} + workers "
-          f"{k2 * per:.3f}) = {cpu2 / cpu1:.3f}x CPU (parallel overhead {cpu2 / cpu1 - 1:+.1%})")
+          f"rows (least of {reps}): 1 worker {cpu1:.3f}, 2 workers {cpu2:.3f} (parent "
+          f"{p2 * per:.3f} + workers {k2 * per:.3f}) = {cpu2 / cpu1:.3f}x CPU (parallel "
+          f"overhead {cpu2 / cpu1 - 1:+.1%})")
     print(f"the machine, same run: 2 processes of a pure-Python loop {machine:.2f}x one; 2 "
           f"processes each computing all of this sweep's tasks (no pool, no parent) "
           f"{control:.2f}x one (2.0 on two idle cores): the pool gets {wall / control:.0%} of "
-          "what the machine gives this work")
+          f"what the machine gives this work; their CPU s per 1,000 rows (least of {reps}): "
+          f"one alone {alone:.3f}, two at once {two_alone:.3f} ({two_alone / alone - 1:+.1%}: "
+          f"what running two at once costs per row here now); the 2-worker sweep (pool, parent, "
+          f"its writing) {cpu2 / two_alone - 1:+.1%} CPU over two bare processes")
     if not dask:
         return
     from distributed import LocalCluster
@@ -346,14 +355,17 @@ def parallel(plan: Plan, d: Path, reps: int, dask: bool) -> None:
                 keep(label, time.perf_counter() - t0, *tree.since())
             finally:
                 cluster.close()
-    one, p1, _ = best["1 worker, dask rounds"]
+    one = best["1 worker, dask rounds"]
+    p1 = cpu["1 worker, dask rounds"][0]
     for label, name in (("dask", "the --scheduler local cluster (sweep.run.local_cluster)"),
                         ("dask defaults", "for reference, a LocalCluster at Dask's defaults")):
-        w, p, k = best[label]
+        w = best[label]
+        p, k = cpu[label]
         print(f"dask, {name}, 2 workers, started: {n_rows / w:,.1f} rows/s = {one / w:.2f}x "
               f"one local worker wall (goal >= 1.5x; best of {reps}, interleaved); CPU s per "
-              f"1,000 rows {(p + k) * per:.3f} (parent with scheduler and nannies "
-              f"{p * per:.3f} + workers {k * per:.3f}) = {(p + k) / p1:.3f}x one local worker's")
+              f"1,000 rows (least of {reps}) {(p + k) * per:.3f} (parent with scheduler and "
+              f"nannies {p * per:.3f} + workers {k * per:.3f}) = {(p + k) / p1:.3f}x one local "
+              "worker's")
     print(f"the --scheduler local cluster's start-up: {start:.1f} s (best of {reps})")
     rate, _, wall_s, _ = sweep_rate(plan, d / "dl.csv", workers=2, scheduler="local")
     print(f"dask --scheduler local (its start-up and cold workers included): {rate:,.1f} "

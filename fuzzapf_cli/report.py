@@ -552,6 +552,7 @@ class StepProgress:
         self.enabled = console.is_terminal and not console.is_dumb_terminal
 
     speed_estimate_period = 30.0  # seconds of history behind a rate (rich's default)
+    refresh_per_second = 10.0  # redraws (rich's default)
 
     def _columns(self) -> tuple[Any, ...]:
         return (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -560,7 +561,8 @@ class StepProgress:
     def _start(self, total: int | None, completed: int = 0) -> None:
         self._bar = Progress(
             *self._columns(), console=self.console, transient=True, redirect_stdout=False,
-            redirect_stderr=False, speed_estimate_period=self.speed_estimate_period)
+            redirect_stderr=False, speed_estimate_period=self.speed_estimate_period,
+            refresh_per_second=self.refresh_per_second)
         self._bar.start()
         self._task = self._bar.add_task(escape(self.label), total=total, completed=completed)
 
@@ -755,6 +757,9 @@ class SweepProgress(StepProgress):
     (`bar(done, total)`); drawn only on a terminal, removed when the context ends."""
 
     speed_estimate_period = 10.0
+    # it moves once a batch: redrawn 10 times a second it cost the parent ~2 % of a core,
+    # which the workers on the other cores lack
+    refresh_per_second = 2.0
 
     def __init__(self, console: Console, label: str) -> None:
         super().__init__(console, label, after=0)

@@ -255,6 +255,18 @@ def test_resume_reads_part_files_of_a_killed_run(write: Callable[..., Path],
     assert _strip(res.rows) == _strip(run_sweep(plan, tmp_path / "fresh.csv").rows)
 
 
+def test_an_unwritable_output_folder_stops_before_any_batch(write: Callable[..., Path],
+                                                            tmp_path: Path) -> None:
+    from fuzzapf_cli.io_safety import OutputError
+
+    (tmp_path / "file").write_text("")
+    out = tmp_path / "file" / "r.csv"  # its folder is a file: OUT.parts/ cannot be made
+    seen: list[int] = []
+    with pytest.raises(OutputError, match=r"cannot write .*r\.csv\.parts"):
+        run_sweep(Plan.load(write(CLUTTER)), out, progress=lambda done, total: seen.append(done))
+    assert seen == []
+
+
 def test_resume_refuses_another_sweep(write: Callable[..., Path], tmp_path: Path) -> None:
     out = tmp_path / "r.csv"
     run_sweep(Plan.load(write(CLUTTER)), out)
@@ -287,6 +299,38 @@ def test_logs_of_failures(write: Callable[..., Path], tmp_path: Path) -> None:
     failed = sum(r["outcome"] != "reached" for r in res.rows)
     logs = list((tmp_path / "logs").glob("*.mcap")) if (tmp_path / "logs").exists() else []
     assert len(logs) == failed
+
+
+_TEXT = st.text(st.sampled_from(list('ab ,"\n\r\t;\'é{}[]:0.5-')), min_size=1, max_size=30)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(_TEXT, st.floats(allow_nan=False, allow_infinity=False),
+                          st.integers(-10**6, 10**6), st.none() | _TEXT), min_size=1,
+                max_size=5))
+def test_csv_cells_as_the_csv_module_writes_them(tmp_path_factory: pytest.TempPathFactory,
+                                                 cells: list[tuple[Any, ...]]) -> None:
+    """The table's own CSV writer: the csv module's bytes (minimal quoting, quotes doubled)
+    wherever that reads back, and every table read back as written (the csv module leaves a
+    lone carriage return unquoted, which does not read back; ours quotes it)."""
+    import csv
+    import io
+
+    rows = [{"episode": i, "grid": 0, "planner": "p", "reason": text, "min_clearance": x,
+             "steps": n, "obstacles": other} for i, (text, x, n, other) in enumerate(cells)]
+    path = tmp_path_factory.mktemp("csv") / "t.csv"
+    write_table(path, rows)
+    cols = list(rows[0])
+    back = read_table(path)
+    assert [{c: r[c] for c in cols} for r in back] == rows
+    if not any("\r" in str(v) for r in rows for v in r.values()):
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=list(back[0]), lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: "" if r.get(c) is None else repr(r[c]) if isinstance(r[c], float)
+                        else r[c] for c in back[0]})
+        assert path.read_text(encoding="utf-8") == buf.getvalue()
 
 
 def test_parquet_roundtrip(write: Callable[..., Path], tmp_path: Path) -> None:
@@ -535,6 +579,7 @@ def test_progress_bar_shows_rate_and_eta() -> None:
         for done in range(0, 101, 10):
             bar(done, 100)
             time.sleep(0.01)
+        assert bar._bar is not None and bar._bar.live.refresh_per_second <= 2  # a cheap parent
     text = buf.getvalue()
     assert "episodes/s" in text and "ETA" in text and "demo" in text
 

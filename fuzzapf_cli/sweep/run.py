@@ -381,6 +381,8 @@ def run_sweep(plan: Plan, out: Path | None, *, workers: int = 1, scheduler: str 
             flush()
             last_flush = time.monotonic()
 
+    if parts is not None and todo:
+        parts.ready()
     if resume and have:
         flush()  # the rows of a killed run's part files are in the output before any new work
     if progress is not None:

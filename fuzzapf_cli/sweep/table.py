@@ -10,16 +10,16 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import io
 import math
 import os
+import re
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import orjson
 
-from ..io_safety import write_atomic
+from ..io_safety import OutputError, write_atomic
 
 #: the fixed columns, in order; drawn and grid values follow
 COLUMNS = ("episode", "grid", "planner", "outcome", "steps", "sim_time", "path_length",
@@ -69,18 +69,32 @@ def _require_pyarrow() -> Any:
     return pa
 
 
+_SPECIAL = re.compile(r'[,"\r\n]')
+
+
+def _csv_cell(value: Any) -> str:
+    """A cell as the `csv` module's default dialect writes it (minimal quoting, quotes
+    doubled), ~3x faster on the long `obstacles` texts, which it scans a character at a time:
+    the sweep's parent writes the whole table at the end, while no worker runs. A float as
+    its repr (reads back as the same float); None as an empty cell."""
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return repr(value)
+    text = value if isinstance(value, str) else str(value)
+    if _SPECIAL.search(text) is None:
+        return text
+    return '"' + text.replace('"', '""') + '"'
+
+
 def write_table(path: Path, rows: list[dict[str, Any]]) -> None:
     """Write all rows to `path` (CSV or Parquet by suffix), atomically."""
     cols = columns_of(rows)
     if file_format(path) == "csv":
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            # repr of a float reads back as the same float; None is an empty cell
-            w.writerow({c: "" if r.get(c) is None else repr(r[c]) if isinstance(r[c], float)
-                        else r[c] for c in cols})
-        write_atomic(path, buf.getvalue().encode("utf-8"))
+        lines = [",".join(map(_csv_cell, cols))]
+        lines += [",".join([_csv_cell(v) for v in map(r.get, cols)]) for r in rows]
+        lines.append("")
+        write_atomic(path, "\n".join(lines).encode("utf-8"))
         return
     pa = _require_pyarrow()
     arrays = {}
@@ -163,10 +177,18 @@ class Parts:
         self.dir = out.with_name(out.name + ".parts")
         self._n = 0
 
+    def ready(self) -> None:
+        """Make the folder (before any batch runs: an unwritable one is a user error, not a
+        batch's lost work)."""
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(self.dir, exc.strerror or type(exc).__name__) from None
+
     def write(self, rows: list[dict[str, Any]]) -> None:
         if not rows:
             return
-        self.dir.mkdir(parents=True, exist_ok=True)
+        self.ready()
         first = rows[0]
         self._n += 1
         name = f"e{first['episode']}-g{first['grid']}-{first['planner']}-{os.getpid()}-{self._n}"
