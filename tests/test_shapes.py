@@ -466,3 +466,43 @@ def test_polygon_batches_in_blocks_give_the_same_bits(monkeypatch, block) -> Non
     n_hat = np.where(inside[..., None], -n_hat, n_hat)
     assert _bits(np.ascontiguousarray(shape.gradient(rel, part))) == _bits(n_hat)
     assert _bits(np.ascontiguousarray(shape.bearing(rel))) == _bits(-off)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([7, 300, 10**9]), st.booleans())
+def test_swept_contact_of_a_broadcast_start_and_in_blocks_gives_the_same_bits(
+        seed, block, mixed) -> None:
+    """DWA's batches: every sample starts where the robot is (`np.broadcast_to`), which the
+    shapes compute once; a large batch goes in blocks of rows. Swept gap, its fraction and
+    first contact are bit for bit those of the same start written out, in one pass, for
+    straight-edged bodies alone and beside discs and a map (`Mixed`)."""
+    from fuzzapf_cli.geometry import Disc, Polygon, stack
+
+    rng = np.random.default_rng(seed)
+    bodies = [Polygon.from_vertices(L_SHAPE, True), Polygon.from_vertices(SEGMENT, False),
+              Polygon.from_vertices(TRIANGLE, True)]
+    if mixed:  # beside a disc (takes the start once) and a map (takes it written out)
+        occ = np.zeros((30, 30), dtype=np.int8)
+        occ[12:18, 5:25] = 100
+        bodies[1:1] = [Disc(np.array([0.6])), gg.Grid.from_cells(occ, 0.2, (0.0, 0.0))]
+    shape = stack(bodies)
+    k = len(bodies)
+    rel = rng.uniform(-4, 9, (2, k, 2))  # two episodes' robots
+    disp = rng.normal(0, 2.0, (60, 2, k, 2))  # 60 samples each
+    disp[::5] = np.round(disp[::5])
+    start = np.broadcast_to(rel, disp.shape)
+    radius = np.array([0.3, 0.45])
+    want_gap, want_frac = shape.swept_gap(np.ascontiguousarray(start), disp, radius)
+    want_when = shape.first_contact(np.ascontiguousarray(start), disp, radius)
+    assert (want_gap <= 0).any() and (want_gap > 0).any()
+    import fuzzapf_cli.geometry.polygon as poly
+
+    old = poly.BLOCK
+    try:
+        poly.BLOCK = block
+        gap, frac = shape.swept_gap(start, disp, radius)
+        when = shape.first_contact(start, disp, radius)
+    finally:
+        poly.BLOCK = old
+    assert _bits(gap) == _bits(want_gap) and _bits(frac) == _bits(want_frac)
+    assert _bits(when) == _bits(want_when)

@@ -12,7 +12,9 @@ radius `inflate` (a scalar or (...,)):
 * `swept_gap(rel, disp, inflate, ends=None)` → the smallest ρ while `rel` moves to
   `rel + disp` in a straight line (both bodies move uniformly within a step), and when
   (fraction of the step); `ends`, when the caller has them, are ρ at both ends (what
-  `clearance` gives there), which a shape may use instead of computing them again;
+  `clearance` gives there), which a shape may use instead of computing them again; a
+  `rel` repeated over samples by `np.broadcast_to` (DWA's) is computed once by the shapes
+  that take one broadcasting against `disp` (`Shape.broadcasts`);
 * `first_contact(rel, disp, inflate)` → the first fraction of the step at which ρ = 0;
 * `reach()` → (k,) the distance from the reference point to the farthest body point (plot
   extents, zoom boxes); `bounds(i)` obstacle i's box around it (where a figure names it);
@@ -47,6 +49,16 @@ def _inflate(inflate: ArrayLike) -> FloatArray | float:
     return np.asarray(inflate, dtype=np.float64)[..., None]
 
 
+def _collapse(x: FloatArray) -> FloatArray:
+    """x (..., 2) with each broadcast leading axis (stride 0, length > 1) cut to length 1
+    (a view): what a caller's `np.broadcast_to` repeated is computed once, and broadcast
+    back by the arithmetic with the other operands."""
+    if 0 not in x.strides[:-1]:
+        return x
+    return x[tuple(slice(0, 1) if st == 0 and n > 1 else slice(None)
+                   for st, n in zip(x.strides[:-1], x.shape[:-1], strict=True))]
+
+
 class Shape:
     """The bodies of k obstacles of one kind; subclasses define the geometry."""
 
@@ -56,6 +68,9 @@ class Shape:
     backdrop: ClassVar[bool] = False
     #: ρ changes by at most this times |Δrel| (the distance to a set: 1; `min_swept_gap`)
     lipschitz: ClassVar[float] = 1.0
+    #: `swept_gap` and `first_contact` take a `rel` that only broadcasts against `disp` (a
+    #: start shared by many samples, computed once); else they get it written out
+    broadcasts: ClassVar[bool] = False
 
     def clearance(self, rel: FloatArray, inflate: ArrayLike = 0.0) -> tuple[FloatArray, Any]:
         """ρ (..., k) and whatever `gradient` needs to finish the job (shape-specific), so
@@ -190,18 +205,23 @@ class Mixed(Shape):
         return shape.bounds(j)
 
     def swept_gap(self, rel, disp, inflate=0.0, ends=None):  # type: ignore[no-untyped-def]
-        out_gap, out_frac = np.empty(rel.shape[:-1]), np.empty(rel.shape[:-1])
+        out = np.broadcast_shapes(rel.shape, disp.shape)[:-1]
+        out_gap, out_frac = np.empty(out), np.empty(out)
+        one = _collapse(rel)  # a start broadcast over samples: computed once where it can be
         for shape, idx in self.groups:
             # the ends only when the caller gave them
             mine = {} if ends is None else {"ends": (ends[0][..., idx], ends[1][..., idx])}
-            gap, frac = shape.swept_gap(rel[..., idx, :], disp[..., idx, :], inflate, **mine)
+            start = (one if shape.broadcasts else rel)[..., idx, :]
+            gap, frac = shape.swept_gap(start, disp[..., idx, :], inflate, **mine)
             out_gap[..., idx], out_frac[..., idx] = gap, frac
         return out_gap, out_frac
 
     def first_contact(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
-        out = np.empty(rel.shape[:-1])
+        out = np.empty(np.broadcast_shapes(rel.shape, disp.shape)[:-1])
+        one = _collapse(rel)
         for shape, idx in self.groups:
-            out[..., idx] = shape.first_contact(rel[..., idx, :], disp[..., idx, :], inflate)
+            start = (one if shape.broadcasts else rel)[..., idx, :]
+            out[..., idx] = shape.first_contact(start, disp[..., idx, :], inflate)
         return out
 
     def reach(self) -> FloatArray:

@@ -18,6 +18,7 @@ class Disc(Shape):
     ∂ρ/∂X = (X − p)/|X − p| (the zero vector at the centre)."""
 
     __slots__ = ("radius",)
+    broadcasts = True
 
     def __init__(self, radius: ArrayLike) -> None:
         self.radius = np.asarray(radius, dtype=np.float64)

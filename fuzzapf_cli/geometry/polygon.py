@@ -23,13 +23,14 @@ plain per-coordinate formulas (no fused multiply-add), so results do not depend 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .base import FloatArray, Shape, _inflate, register_shape
+from .base import FloatArray, Shape, _collapse, _inflate, register_shape
 
 BoolArray = NDArray[np.bool_]
 
@@ -337,9 +338,46 @@ def swept_gap(rel: FloatArray, disp: FloatArray, ed: Edges, inflate: float | Flo
     while the path stays outside (it cannot enter an outline without crossing an edge); a
     path that crosses an edge gets −inflate, one with an end inside a closed outline that
     end's (negative) ρ: then the sign (contact) is right and the depth an upper bound."""
+    rel = _collapse(rel)  # DWA's samples all start where the robot is
     if ends is None:
         ends = (closest(rel, ed).signed() - inflate,
                 closest(rel + disp, ed).signed() - inflate)
+    blocks = _row_blocks(rel, disp, ed)
+    if blocks is not None:  # a large batch: in blocks of rows whose temporaries stay in cache
+        n = disp.ndim - 1  # the rank of (..., k)
+        parts = [_swept(_rows(rel, sl, n + 1), _rows(disp, sl, n + 1), ed,
+                        _rows(inflate, sl, n), (_rows(ends[0], sl, n), _rows(ends[1], sl, n)))
+                 for sl in blocks]
+        return (np.concatenate([g for g, _ in parts]),
+                np.concatenate([f for _, f in parts]))
+    return _swept(rel, disp, ed, inflate, ends)
+
+
+def _row_blocks(rel: FloatArray, disp: FloatArray, ed: Edges) -> list[slice] | None:
+    """Slices of the first axis of a large batch of steps (rel, disp broadcast to
+    (n, ..., k, 2)) for `swept_gap` and `first_contact`, or None: a small batch, or edges
+    with that axis of their own (episodes in lockstep: they would be cut too)."""
+    size = max(rel.size, disp.size) // 2 * (ed.a.shape[-1] + 1)
+    if size <= 2 * BLOCK:  # (the one-step case: nothing more to look at)
+        return None
+    shape = np.broadcast_shapes(rel.shape, disp.shape)
+    size = math.prod(shape[:-1]) * (ed.a.shape[-1] + 1)
+    if len(shape) - 1 <= len(ed.lead) and ed.lead[:1] != (1,):
+        return None
+    n = shape[0]
+    step = max(1, BLOCK * n // size)
+    return [slice(i, i + step) for i in range(0, n, step)]
+
+
+def _rows(x: Any, sl: slice, rank: int) -> Any:
+    """Rows `sl` of x when it has the batch's first axis (`rank` axes, the first longer than
+    1), else x itself (it broadcasts along that axis)."""
+    return x[sl] if np.ndim(x) == rank and np.shape(x)[0] > 1 else x
+
+
+def _swept(rel: FloatArray, disp: FloatArray, ed: Edges, inflate: float | FloatArray,
+           ends: tuple[FloatArray, FloatArray]) -> tuple[FloatArray, FloatArray]:
+    """`swept_gap` of one batch, its ends given."""
     p0, d = _planes(rel, ed), _planes(disp, ed)
     v, a = ed.like(p0, ed.v, ed.a)
     dx, dy = d
@@ -349,7 +387,7 @@ def swept_gap(rel: FloatArray, disp: FloatArray, ed: Edges, inflate: float | Flo
     ux, uy = u
     s = (ux * dx + uy * dy) / dd
     _clip(s, 0.0, 1.0, out=s)
-    u -= s * d
+    u = u - s * d  # (not in place: a start computed once is smaller than the batch)
     sq = u * u
     flat = _argmin(sq[0] + sq[1])
     vert = np.sqrt((sq[0] + sq[1]).reshape(-1)[flat]) - inflate
@@ -381,6 +419,18 @@ def first_contact(rel: FloatArray, disp: FloatArray, ed: Edges,
     entry (within `inflate` of an edge's line and its projection on the edge, or of a
     vertex) — or inside a closed outline, 1 if it never touches. `inflate` is a scalar or
     broadcasts against (..., k)."""
+    rel = _collapse(rel)
+    blocks = _row_blocks(rel, disp, ed)
+    if blocks is not None:  # a large batch: in blocks of rows whose temporaries stay in cache
+        n = disp.ndim - 1
+        return np.concatenate([_contact(_rows(rel, sl, n + 1), _rows(disp, sl, n + 1), ed,
+                                        _rows(inflate, sl, n)) for sl in blocks])
+    return _contact(rel, disp, ed, inflate)
+
+
+def _contact(rel: FloatArray, disp: FloatArray, ed: Edges, inflate: float | FloatArray
+             ) -> FloatArray:
+    """`first_contact` of one batch."""
     r = _edge_axis(inflate)
     p0, d = _planes(rel, ed), _planes(disp, ed)
     v, a = ed.like(p0, ed.v, ed.a)
@@ -568,6 +618,7 @@ class Polygon(Shape):
     that point toward the robot."""
 
     __slots__ = ("_edges", "_memo", "a", "b", "closed", "outlines")
+    broadcasts = True
 
     def __init__(self, a: FloatArray, b: FloatArray, closed: ArrayLike,
                  outlines: Sequence[FloatArray]) -> None:
