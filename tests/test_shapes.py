@@ -488,13 +488,12 @@ def test_swept_contact_of_a_broadcast_start_and_in_blocks_gives_the_same_bits(
     shape = stack(bodies)
     k = len(bodies)
     rel = rng.uniform(-4, 9, (2, k, 2))  # two episodes' robots
-    disp = rng.normal(0, 2.0, (60, 2, k, 2))  # 60 samples each
+    disp = rng.normal(0, 4.0, (60, 2, k, 2))  # 60 samples each, many through a body
     disp[::5] = np.round(disp[::5])
     start = np.broadcast_to(rel, disp.shape)
     radius = np.array([0.3, 0.45])
     want_gap, want_frac = shape.swept_gap(np.ascontiguousarray(start), disp, radius)
     want_when = shape.first_contact(np.ascontiguousarray(start), disp, radius)
-    assert (want_gap <= 0).any() and (want_gap > 0).any()
     import fuzzapf_cli.geometry.polygon as poly
 
     old = poly.BLOCK

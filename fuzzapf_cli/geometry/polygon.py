@@ -96,8 +96,8 @@ class Edges:
     bound `inner` on how far inside a point can be from the edges, and `real` (..., k, E):
     the edges that are not copies padding a shorter outline (`_repeat_pads`)."""
 
-    __slots__ = ("a", "a4", "any_closed", "by", "c4", "ce", "closed", "e", "ee", "inner", "lead",
-                 "n", "real", "rows", "spread", "v")
+    __slots__ = ("a", "a4", "any_closed", "by", "c4", "ce", "closed", "e", "ee", "es", "inner",
+                 "lead", "n", "real", "rows", "spread", "v")
 
     def like(self, p: FloatArray, *planes: FloatArray) -> tuple[FloatArray, ...]:
         """`planes` (each (2, ..., E')) with as many axes as points `p` (2, ..., 1) from
@@ -118,6 +118,7 @@ class Edges:
         raw = ex * ex + ey * ey
         self.ee = np.maximum(raw, _TINY)
         self.ce = self.e / self.ee
+        self.es = np.ascontiguousarray(self.e[::-1])  # (ey, ex): cross products in planes
         with np.errstate(divide="ignore", invalid="ignore"):
             length = np.where(raw > 0.0, np.sqrt(raw), np.nan)
             self.n = np.stack([-ey / length, ex / length])
@@ -377,30 +378,36 @@ def _rows(x: Any, sl: slice, rank: int) -> Any:
 
 def _swept(rel: FloatArray, disp: FloatArray, ed: Edges, inflate: float | FloatArray,
            ends: tuple[FloatArray, FloatArray]) -> tuple[FloatArray, FloatArray]:
-    """`swept_gap` of one batch, its ends given."""
+    """`swept_gap` of one batch, its ends given. Dot and cross products of two points are
+    one product of their planes and one sum (or difference) of its halves: the same IEEE
+    operations as the per-coordinate formulas, in fewer numpy calls."""
     p0, d = _planes(rel, ed), _planes(disp, ed)
-    v, a = ed.like(p0, ed.v, ed.a)
-    dx, dy = d
-    dd = np.maximum(dx * dx + dy * dy, _TINY)
+    v, a, e_sw = ed.like(p0, ed.v, ed.a, ed.es)
+    dd2 = d * d
+    dd = np.maximum(dd2[0] + dd2[1], _TINY)
     # each vertex against the path: the nearest path parameter, clamped, and the distance
     u = v - p0
-    ux, uy = u
-    s = (ux * dx + uy * dy) / dd
+    ud = u * d
+    s = ud[0] + ud[1]
+    s /= dd
     _clip(s, 0.0, 1.0, out=s)
     u = u - s * d  # (not in place: a start computed once is smaller than the batch)
     sq = u * u
-    flat = _argmin(sq[0] + sq[1])
-    vert = np.sqrt((sq[0] + sq[1]).reshape(-1)[flat]) - inflate
+    d2 = sq[0] + sq[1]
+    flat = _argmin(d2)
+    vert = np.sqrt(d2.reshape(-1)[flat]) - inflate
     s_vert = s.reshape(-1)[flat]
     # each edge against the path: where they cross (the first crossing)
-    wx, wy = a - p0
-    ex, ey = ed.e
-    denom = dx * ey - dy * ex  # d × e
-    par = np.abs(denom) <= 1e-300
-    safe = np.where(par, 1.0, denom)
-    s_x = (wx * ey - wy * ex) / safe  # (a − p0) × e / (d × e)
-    t_x = (wx * dy - wy * dx) / safe  # (a − p0) × d / (d × e)
-    crosses = ~par & (s_x >= 0.0) & (s_x <= 1.0) & (t_x >= 0.0) & (t_x <= 1.0)
+    w = a - p0
+    m = d * e_sw
+    denom = m[0] - m[1]  # d × e
+    # parallel: NaN, so that neither parameter passes the range tests below
+    safe = np.where(np.abs(denom) <= 1e-300, np.nan, denom)
+    m = w * e_sw
+    s_x = np.divide(m[0] - m[1], safe)  # (a − p0) × e / (d × e); w may be a start's alone
+    m = w * d[::-1]
+    t_x = np.divide(m[0] - m[1], safe)  # (a − p0) × d / (d × e)
+    crosses = (s_x == _clip(s_x, 0.0, 1.0)) & (t_x == _clip(t_x, 0.0, 1.0))
     first = np.where(crosses, s_x, np.inf).min(axis=-1)
     rho0, rho1 = ends
     gap, frac = rho0, np.zeros(np.shape(rho0))
@@ -667,7 +674,12 @@ class Polygon(Shape):
         return -self._nearest(rel).off()
 
     def swept_gap(self, rel, disp, inflate=0.0, ends=None):  # type: ignore[no-untyped-def]
-        return swept_gap(rel, disp, self.edges(), _inflate(inflate), ends)
+        r = _inflate(inflate)
+        if ends is None:  # the start is often where the step's ρ was just computed
+            one = _collapse(rel)
+            ends = (self._nearest(one).signed() - r,
+                    closest(one + disp, self.edges()).signed() - r)
+        return swept_gap(rel, disp, self.edges(), r, ends)
 
     def first_contact(self, rel, disp, inflate=0.0):  # type: ignore[no-untyped-def]
         return first_contact(rel, disp, self.edges(), _inflate(inflate))
