@@ -433,6 +433,26 @@ def _recording_rvo2(monkeypatch) -> tuple[list, dict]:  # type: ignore[no-untype
     return seen, made
 
 
+def test_orca_gives_rvo2_a_self_crossing_outline_as_its_edges():
+    """RVO2 takes simple polygons only: a bowtie (inside by the even-odd rule, as the
+    planners' body) given as one polygon let the robot into it (collision at step 18);
+    as its four edges, the robot cannot cross them. Touching outlines too."""
+    from fuzzapf_cli.planners.orca import _crosses_itself, outline_for_rvo2
+
+    bowtie = np.array([[5, -2], [7, 2], [7, -2], [5, 2]], dtype=float)
+    touching = np.array([[5, -2], [7, -2], [6, 0], [7, 2], [5, 2], [6, 0]], dtype=float)
+    square = np.array([[5, -2], [7, -2], [7, 2], [5, 2]], dtype=float)
+    assert _crosses_itself(bowtie) and _crosses_itself(touching)
+    assert not _crosses_itself(square) and not _crosses_itself(square[:3])
+    pieces = outline_for_rvo2(np.zeros(2), bowtie, True, 1.0)
+    assert len(pieces) == 4 and all(len(p) == 2 for p in pieces)
+    run = simulate(_wall_scn(), "orca")  # a wall across the way, as a reference
+    scn = Scenario.model_validate({**run.scenario.model_dump(mode="json", exclude_none=True),
+                                   "obstacles": [{"polygon": bowtie.tolist()}]})
+    m = simulate(scn, "orca").metrics
+    assert m.outcome != "collision" and m.min_clearance > 0.05, m
+
+
 @pytest.mark.parametrize("wall", [{"segment": [[18, -4], [22, -4]]},
                                   {"rectangle": {"center": [9, 3], "size": [2, 2]}}])
 def test_orca_sees_the_obstacles_scripted_motion_past_walls(monkeypatch, wall):
@@ -469,13 +489,14 @@ def test_orca_sees_the_obstacles_scripted_motion_past_walls(monkeypatch, wall):
 @given(n=st.integers(3, 9), seed=st.integers(0, 2**32 - 1), clockwise=st.booleans(),
        at=st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)), m=st.floats(1e-3, 100.0))
 def test_orca_gives_rvo2_closed_outlines_counter_clockwise(n, seed, clockwise, at, m):
-    """Star-shaped outlines of either orientation, anywhere: RVO2 gets them
-    counter-clockwise, as it requires (the sign of geometry's signed area of the outline)."""
+    """Star-shaped outlines (simple) of either orientation, anywhere: RVO2 gets each as
+    one polygon, counter-clockwise, as it requires (the sign of geometry's signed area of
+    the outline)."""
     from fuzzapf_cli.geometry.polygon import signed_area
     from fuzzapf_cli.planners.orca import outline_for_rvo2
 
     rng = np.random.default_rng(seed)
-    ang = np.sort(rng.uniform(0, 2 * np.pi, n)) + np.arange(n) * 1e-3  # distinct
+    ang = 2 * np.pi * (np.arange(n) + rng.uniform(0.0, 0.8, n)) / n  # round the origin
     pts = rng.uniform(0.5, 3.0, n)[:, None] * np.stack([np.cos(ang), np.sin(ang)], -1)
     pts = pts[::-1] if clockwise else pts
     (got,) = outline_for_rvo2(np.array(at), pts, True, m)

@@ -265,15 +265,41 @@ def map_rectangles(grid: Grid) -> list[FloatArray]:
 def outline_for_rvo2(at: FloatArray, outline: FloatArray, closed: bool, m: float
                      ) -> list[FloatArray]:
     """RVO2 obstacles (world coordinates, force-law units) for one straight-edged body at
-    `at`: a closed outline as one polygon in counter-clockwise order (RVO2's convention),
-    an open one as one two-vertex obstacle per segment."""
+    `at`: a simple closed outline as one polygon in counter-clockwise order (RVO2's
+    convention); an open one, and a closed one that crosses or touches itself, as one
+    two-vertex obstacle per edge. RVO2 takes only simple polygons, and the body of a
+    self-crossing outline (a bowtie; inside by the even-odd rule) is bounded by its edges,
+    which the robot, starting outside, then cannot cross."""
     outline = np.asarray(outline, dtype=float)
     pts = at + outline * m
-    if not closed:
-        return [pts[i:i + 2] for i in range(len(pts) - 1)]
-    # the orientation of the outline as given (m > 0 keeps it): the scenario's check that
-    # a closed outline has an area (`signed_area`, |A| > 1e-12) makes its sign certain
-    return [pts if signed_area(outline) > 0 else pts[::-1]]
+    if closed and not _crosses_itself(outline):
+        # the orientation of the outline as given (m > 0 keeps it), before scaling and
+        # moving it, where the shoelace sum would cancel digits
+        return [pts if signed_area(outline) > 0 else pts[::-1]]
+    ends = np.concatenate([pts, pts[:1]]) if closed else pts
+    return [ends[i:i + 2] for i in range(len(ends) - 1) if (ends[i] != ends[i + 1]).any()]
+
+
+def _crosses_itself(v: FloatArray) -> bool:
+    """Whether the closed outline (n, 2) is not simple: two of its edges that are not
+    neighbours meet (cross, or touch: a vertex on another edge, a repeated vertex)."""
+    n = len(v)
+    if n < 4:
+        return False
+    a, b = v, np.roll(v, -1, axis=0)
+    i, j = np.triu_indices(n, 2)
+    keep = (j - i) % n != n - 1  # the last and the first edge are neighbours too
+    i, j = i[keep], j[keep]
+
+    def side(p: FloatArray, q: FloatArray, r: FloatArray) -> FloatArray:
+        return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+
+    straddle = ((side(a[i], b[i], a[j]) * side(a[i], b[i], b[j]) <= 0.0)
+                & (side(a[j], b[j], a[i]) * side(a[j], b[j], b[i]) <= 0.0))
+    lo_i, hi_i = np.minimum(a[i], b[i]), np.maximum(a[i], b[i])
+    lo_j, hi_j = np.minimum(a[j], b[j]), np.maximum(a[j], b[j])
+    boxes = ((lo_i <= hi_j) & (lo_j <= hi_i)).all(axis=1)  # (collinear ones must overlap)
+    return bool((straddle & boxes).any())
 
 
 def preferred_velocity(x: FloatArray, goal: FloatArray, speed: FloatArray | float, dt: float
