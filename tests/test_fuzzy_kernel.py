@@ -208,3 +208,31 @@ def test_a_single_run_does_not_import_numba() -> None:
             "simulate(load_scenario(resolve_scenario('fig6_moving')), 'fuzzy'); "
             "assert 'numba' not in sys.modules, 'numba imported'")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("reading", ["paper", "robust"])
+def test_lockstep_fuzzy_equals_its_own_runs_with_static_and_moving_obstacles(
+        reading: str) -> None:
+    """The lockstep paths (the kernel; both controllers at once under the robust reading,
+    each on its own points under the paper's) give each episode's own run bit for bit, with
+    static and moving obstacles mixed in one batch."""
+    from fuzzapf_cli.engine import simulate_lockstep
+    from fuzzapf_cli.scenario import Scenario
+
+    rng = np.random.default_rng(11)
+    scns = []
+    for e in range(6):
+        obs = [{"position": [float(x), float(y)], "radius": 0.5, "influence": 4.0,
+                "velocity": [0.0, 0.0] if (e + i) % 3 else [float(vx), float(vy)]}
+               for i, (x, y, vx, vy) in enumerate(zip(rng.uniform(4, 16, 4),
+                                                      rng.uniform(4, 16, 4),
+                                                      rng.uniform(-0.3, 0.3, 4),
+                                                      rng.uniform(-0.3, 0.3, 4), strict=True))]
+        scns.append(Scenario.model_validate({
+            "robot": {"start": [0, 0], "velocity": [0.3, 0.2]},
+            "goal": {"position": [20, 20]}, "obstacles": obs,
+            "planner": {"kind": "fuzzy", "reading": reading}, "sim": {"max_steps": 80}}))
+    for run, scn in zip(simulate_lockstep(scns, "fuzzy"), scns, strict=True):
+        alone = simulate(scn, "fuzzy")
+        for name, want in alone.record.arrays().items():
+            np.testing.assert_array_equal(getattr(run.record, name), want, err_msg=name)

@@ -127,7 +127,7 @@ class LayerCake:
     0, and wherever w_(j) > w_(j+1) the set S_j does not depend on how ties were broken.
     """
 
-    __slots__ = ("_at", "_env_lists", "_q", "_r", "_rank", "_tab", "_tab_list", "_u",
+    __slots__ = ("_at", "_lists", "_q", "_r", "_rank", "_tab", "_u",
                  "_union", "_width")
 
     #: Up to this many points are evaluated one by one in Python floats (a few numpy calls
@@ -162,13 +162,14 @@ class LayerCake:
         p = np.zeros_like(q)
         p[:, 1:] = np.cumsum(w, axis=1)
         r_suffix = p[:, n:] - p
-        tab = np.concatenate([q, r_suffix], axis=2).reshape(-1, 4)
-        # Q_area then Q_moment end to end, and R likewise: 1-d gathers beat gathers of
-        # 4-wide rows in numpy (the compiled kernel reads the rows of `tab`, one cache line
-        # for all four)
+        # The kernel reads the rows of `tab` (one cache line for all four); the numpy path
+        # the columns end to end, Q_area then Q_moment and R likewise (1-d gathers of them:
+        # 10-15% faster on 10-100 points than gathers of `tab`'s rows, measured); `point` its
+        # rows as Python tuples, made on its first call (a lockstep run never makes them)
+        self._tab = tab = np.concatenate([q, r_suffix], axis=2).reshape(-1, 4)
         self._q = np.concatenate((tab[:, 0], tab[:, 1]))
         self._r = np.concatenate((tab[:, 2], tab[:, 3]))
-        self._tab = tab
+        self._lists: tuple[list[list[float]], list[tuple[float, ...]]] | None = None
         self._width = n + 1
         self._rank = SortedRows(g)
         # Every envelope value is one of the union U's. For a query c with p = #{U < c},
@@ -184,9 +185,6 @@ class LayerCake:
             at[:, -1] = n
             at += (np.arange(len(masks)) * (n + 1))[:, None]
             self._union, self._at = union, at.ravel()
-        self._env_lists: list[list[float]] = g.tolist()
-        self._tab_list: list[tuple[float, float, float, float]] = [
-            tuple(r) for r in tab.tolist()]
 
     @property
     def tables(self) -> tuple[object, ...]:
@@ -280,7 +278,10 @@ class LayerCake:
         for s in idx:
             m |= 1 << s
             masks.append(m)
-        envs, tab, width = self._env_lists, self._tab_list, self._width
+        if self._lists is None:
+            rows = self._rank.tables[0].reshape(self._tab.shape[0] // self._width, -1)
+            self._lists = (rows[:, :-1].tolist(), [tuple(r) for r in self._tab.tolist()])
+        (envs, tab), width = self._lists, self._width
 
         def h(mask: int, c: float) -> tuple[float, float]:
             qa, qm, ra, rm = tab[(mask - 1) * width + bisect_left(envs[mask - 1], c)]
