@@ -626,26 +626,30 @@ class Joint:
     def __call__(self, flat: Sequence[FloatArray]) -> list[FloatArray]:
         """Each controller's outputs (k,) for the call's inputs, each (k,)."""
         k = flat[0].shape[0]
-        outs = [np.empty(k, dtype=np.float64) for _ in range(self._k)]
-        step = self._chunk
         kern = _kernel()
+        centroid = kern.min_max_centroid
+        # the inputs of the Gaussian rows' blocks, stacked once for all chunks
+        x = np.array([flat[i] for i in self._inputs], dtype=np.float64)
+        outs = np.empty((self._k, k), dtype=np.float64)
+        step = self._chunk
         for i in range(0, k, step):
             j = min(i + step, k)
-            z = self._rows([f[i:j] for f in flat], kern)
-            for prog, out in zip(self._programs, outs, strict=True):
-                kern.min_max_centroid(z, *prog, out[i:j])
-        return outs
+            z = self._rows(x[:, i:j], flat, i, j, kern)
+            for c, prog in enumerate(self._programs):
+                centroid(z, *prog, outs[c, i:j])
+        return list(outs)
 
-    def _rows(self, xs: list[FloatArray], kern: Any) -> FloatArray:
-        """(rows, k) memberships of the inputs' sets (`__init__`'s layout)."""
-        z = np.empty((self._n_rows, xs[0].shape[0]), dtype=np.float64)
+    def _rows(self, x: FloatArray, flat: Sequence[FloatArray], i: int, j: int,
+              kern: Any) -> FloatArray:
+        """(rows, j − i) memberships of the inputs' sets (`__init__`'s layout) at points
+        i..j: x holds the blocks' inputs there, flat all the call's inputs."""
+        z = np.empty((self._n_rows, j - i), dtype=np.float64)
         if self._n_gauss:
             g = z[:self._n_gauss]
-            kern.gauss_exponents(np.array([xs[i] for i in self._inputs], dtype=np.float64),
-                                 *self._gauss, g)
+            kern.gauss_exponents(x, *self._gauss, g)
             np.exp(g, out=g)
-        for i, mf, sets, rows in self._others:
-            z[rows] = mf(xs[i])[:, sets].T
+        for inp, mf, sets, rows in self._others:
+            z[rows] = mf(flat[inp][i:j])[:, sets].T
         return z
 
 
