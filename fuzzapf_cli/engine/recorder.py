@@ -15,7 +15,7 @@ from ..scenario import Scenario, episode_bodies
 from .lanes import FloatArray, IntArray
 from .metrics import MetricsAccumulator, _check_metrics, compute_metrics
 from .records import CHANNEL_FIELDS, Ending, Record, RecordSink, Run, SimulationError
-from .state import State, motion_of
+from .state import State, _scale, motion_of
 
 
 class _Buffers:
@@ -234,7 +234,7 @@ def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: 
     caller has it."""
     n = end - first
     rows = buf.rows(first, end - 1)
-    m = scn.units.meters_per_unit / scn.planner.length_unit
+    m = _scale(scn)
     k = len(scn.obstacles)
     x, v, obs, total = buf.x[rows, e], buf.v[rows, e], buf.obs[rows, e], buf.total[rows, e]
     if goal_moves:
@@ -305,7 +305,7 @@ def world_at(scn: Scenario, rec: Record, index: int, *, robot: FloatArray | None
     `robot` (g, 2), scenario units, puts the robot at each of g points instead (moving with
     its recorded velocity there): a field plot's grid. `predicts`: the planner's
     `Planner.predicts`."""
-    m = scn.units.meters_per_unit / scn.planner.length_unit
+    m = _scale(scn)
     k = len(scn.obstacles)
     x = rec.robot[index] if robot is None else np.asarray(robot, dtype=float)
     rows = x.shape[:-1]

@@ -28,6 +28,12 @@ STUCK_PROGRESS = 0.25  # ... where progress is getting this fraction of a step c
 SAFETY = 1.0 + 1e-9  # horizons assume bodies a little faster than they can be (rounding)
 
 
+def _scale(scn: Scenario) -> float:
+    """m: scenario units -> force-law units (`planner.length_unit` metres), the one factor
+    the engine converts by, in and out."""
+    return scn.units.meters_per_unit / scn.planner.length_unit
+
+
 def cruise_speed(scn: Scenario) -> float:
     """The robot's speed (units/s): `robot.speed`, else |velocity|, else max_speed, capped."""
     r = scn.robot
@@ -209,7 +215,7 @@ class State:
 def motion_of(scn: Scenario) -> Motion:
     """The robot's limits in `scn` for one world outside a run (`world_at`): the point
     model's (robot.max_speed, robot.max_accel), force-law units."""
-    m = scn.units.meters_per_unit / scn.planner.length_unit
+    m = _scale(scn)
     r = scn.robot
     return Motion(scn.sim.dt, cruise_speed(scn) * m,
                   math.inf if r.max_speed is None else r.max_speed * m,
@@ -316,9 +322,9 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
 def _numbers(s: Scenario, predicts: bool) -> tuple[float, ...]:
     """`_setup`'s row of numbers of one scenario (its columns are read there by position)."""
     r, g = s.robot, s.goal
-    return (s.units.meters_per_unit / s.planner.length_unit, cruise_speed(s),
-            r.max_speed or math.inf, r.max_accel or 0.0, *r.velocity, *r.start, r.radius,
-            *g.position, *g.velocity, *g.acceleration, g.tolerance,
+    return (_scale(s), cruise_speed(s), r.max_speed or math.inf, r.max_accel or 0.0,
+            *r.velocity, *r.start, r.radius, *g.position, *g.velocity, *g.acceleration,
+            g.tolerance,
             s.planner.prediction_horizon if predicts else 0.0)
 
 
