@@ -224,6 +224,14 @@ def _bodies(scn: Scenario) -> geometry.Shape:
     return episode_bodies([scn.obstacles])[0]
 
 
+def _scaled_bodies(scn: Scenario, m: float, bodies: geometry.Shape | None = None
+                   ) -> tuple[geometry.Shape, FloatArray]:
+    """One scenario's obstacle bodies (`bodies`: `_bodies(scn)`, if the caller has it) and
+    influence distances ρ0 (k,) in force-law units, as a planner gets them for its rows."""
+    shape = (_bodies(scn) if bodies is None else bodies).scaled(np.array([m]))
+    return shape, np.array([o.influence for o in scn.obstacles], dtype=float) * m
+
+
 def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: int,
                  end: int, goal_moves: bool, breakdown: bool = True,
                  motion: Motion | None = None, bodies: geometry.Shape | None = None
@@ -253,8 +261,7 @@ def _record_rows(scn: Scenario, planner: Planner, buf: _Buffers, e: int, first: 
         lo, hi = max(start, first), min(stop, end)
         if hit.size and hi > lo:
             obs_vel[lo - first:hi - first] = vel[hit[0]]
-    shape = (_bodies(scn) if bodies is None else bodies).scaled(np.array([m]))
-    rho0 = np.array([o.influence for o in scn.obstacles], dtype=float) * m
+    shape, rho0 = _scaled_bodies(scn, m, bodies)
     # The breakdown (per-obstacle forces, fuzzy inputs) is a pure function of the recorded
     # state: recompute it for all steps in one vectorized call instead of inside the loop.
     obs_seen, goal_seen = seen_velocities(scn, obs_vel, v_goal, m, planner.predicts)
@@ -313,11 +320,9 @@ def world_at(scn: Scenario, rec: Record, index: int, *, robot: FloatArray | None
     def at(a: FloatArray) -> FloatArray:
         return np.broadcast_to(a * m, (*rows, 2)).copy()
 
-    shape = _bodies(scn).scaled(np.array([m]))
+    shape, rho0 = _scaled_bodies(scn, m)
     obs_vel, v_goal = seen_velocities(scn, rec.obstacle_vel[index].reshape(k, 2) * m,
                                       rec.goal_vel[index] * m, m, predicts)
     return World(x * m, at(rec.robot_vel[index]), at(rec.goal[index]), at(v_goal / m),
-                 rec.obstacles[index].reshape(k, 2) * m, obs_vel,
-                 shape.take_episodes(0), np.array([o.influence for o in scn.obstacles],
-                                                  dtype=float) * m, scn.robot.radius * m,
-                 motion=motion_of(scn))
+                 rec.obstacles[index].reshape(k, 2) * m, obs_vel, shape.take_episodes(0),
+                 rho0, scn.robot.radius * m, motion=motion_of(scn))
