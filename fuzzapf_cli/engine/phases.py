@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from .. import geometry
 from ..planners import Planner
 from .lanes import FloatArray, IntArray, _all_but
-from .records import Ending, SimulationError
+from .records import Ending, _force_overflow
 from .state import Episodes, State
 
 STALL_FORCE = 1e-3  # |F_total| below this fraction of |F_att| away from the goal: stuck
@@ -236,9 +236,7 @@ def termination(eps: Episodes, s: State, det: _Detectors, rho: FloatArray, ref: 
                 continue
             fm = float(f_mag[e])
             if not math.isfinite(fm):
-                raise SimulationError(
-                    f"the force became {fm} at t = {t:g} s (step {step}): the scenario's "
-                    "gains or lengths overflow double precision; use smaller values")
+                raise _force_overflow(fm, step, eps.dt)
             end(int(e), "stuck", f"forces cancel (|F| = {fm:.3g}) at t = {t:g} s")
     return ended
 

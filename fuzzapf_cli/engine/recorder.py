@@ -14,7 +14,15 @@ from ..planners import Motion, Planner, World
 from ..scenario import Scenario, episode_bodies
 from .lanes import FloatArray, IntArray
 from .metrics import MetricsAccumulator, _check_metrics, compute_metrics
-from .records import CHANNEL_FIELDS, Ending, Record, RecordSink, Run, SimulationError
+from .records import (
+    CHANNEL_FIELDS,
+    Ending,
+    Record,
+    RecordSink,
+    Run,
+    SimulationError,
+    _force_overflow,
+)
 from .state import State, _scale, motion_of
 
 
@@ -194,10 +202,7 @@ def _check_finite_forces(buf: _Buffers, e: int, step: int, dt: float) -> None:
             i = int(np.argmax(bad))
             bad_at = (buf.base + i, math.hypot(*buf.total[i, e]))
     if bad_at is not None:
-        i, f = bad_at
-        raise SimulationError(
-            f"the force became {f} at t = {i * dt:g} s (step {i}): the scenario's gains or "
-            "lengths overflow double precision; use smaller values")
+        raise _force_overflow(bad_at[1], bad_at[0], dt)
 
 
 def _finish(scn: Scenario, planner: Planner, buf: _Buffers, e: int, last: int,

@@ -155,6 +155,13 @@ class SimulationError(FuzzapfError, ValueError):
     """The scenario cannot be simulated (its numbers overflow): a user error, not a bug."""
 
 
+def _force_overflow(force: float, step: int, dt: float) -> SimulationError:
+    """The error for a force that became non-finite (`force`) at `step`."""
+    return SimulationError(
+        f"the force became {force} at t = {step * dt:g} s (step {step}): the scenario's gains "
+        "or lengths overflow double precision; use smaller values")
+
+
 Ending = tuple[str, str, float | None]  # outcome, reason, time the goal was reached
 
 
