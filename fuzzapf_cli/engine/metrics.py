@@ -241,7 +241,7 @@ class MetricsAccumulator:
         hdg = np.arctan2(seg[moving, 1], seg[moving, 0])
         if self._hdg is not None:
             hdg = np.concatenate([[self._hdg], hdg])
-        dh = np.abs((np.diff(hdg) + math.pi) % (2 * math.pi) - math.pi)
+        dh = np.abs(wrap_angle(np.diff(hdg)))
         self.turn = _running_sum(self.turn, dh)
         self.oscillations += int((dh > OSCILLATION_ANGLE).sum())
         if hdg.size:

@@ -60,13 +60,13 @@ class _Schedule:
 
     def pending(self, t: float) -> bool:
         """Whether a change applies from time t on and is not applied yet (`due`)."""
+        # A change at t_c applies from the first step with t >= t_c (1e-9 s for rounding).
         return self.next < len(self.times) and self.times[self.next] <= t + 1e-9
 
     def due(self, t: float) -> list[tuple[int, int, tuple[float, float]]]:
         """The changes that apply from time t on and are not applied yet."""
         out = []
-        # A change at t_c applies from the first step with t >= t_c (1e-9 s for rounding).
-        while self.next < len(self.times) and self.times[self.next] <= t + 1e-9:
+        while self.pending(t):
             out.append((*self.who[self.next], self.vel[self.next]))
             self.next += 1
         return out
