@@ -55,8 +55,7 @@ def simulate(
     carries the run so far as `exc.partial_run` (outcome `interrupted`)."""
     if sink is None:
         return simulate_lockstep([scn], planner, progress=progress)[0]
-    if not isinstance(planner, Planner):
-        planner = make_planner(scn.planner, planner)
+    planner = _planner(scn, planner)
     stream = _Stream(scn, planner, sink, chunk)
     try:
         return simulate_lockstep([scn], planner, progress=progress, _stream=stream)[0]
@@ -75,16 +74,15 @@ def simulate_lockstep(
 ) -> list[Run]:
     """Simulate several episodes together, one planner for all (an instance, a registered
     name, or the first scenario's own): every phase works on all live episodes at once, and
-    each episode's run equals `simulate` of its scenario. Episodes must share dt, the
-    number and kinds of obstacles and whether the robot has max_accel.
+    each episode's run equals `simulate` of its scenario. Episodes must share what
+    `lockstep_key` names and the kinds of their obstacles, in order.
 
     `breakdown=False` skips recomputing the per-obstacle breakdown for the record: its
     planner channels (f_att, f_rep, gains, fuzzy inputs) are NaN and its potentials None, so
     such a run cannot be logged, and `att_dominance` is None; every other metric is the same,
     since it depends only on positions, clearances and F_total (docs/model.md, "Sweeps").
     A caller that wants the metrics only uses `lockstep_metrics`, which keeps no record."""
-    if not isinstance(planner, Planner):
-        planner = make_planner(scenarios[0].planner, planner)
+    planner = _planner(scenarios[0], planner)
     n = len(scenarios)
     buf, steps_of, endings, goal_moves, motions = _advance(scenarios, planner, progress, True,
                                                            _stream)
@@ -101,14 +99,21 @@ def lockstep_metrics(
 ) -> list[Metrics]:
     """The metrics of `simulate_lockstep`'s runs (what a sweep row needs) without any record:
     they are accumulated step by step over the live episodes (`_Tally`), so the cost follows
-    the live episodes and nothing is done per episode inside the loop. Equal to the metrics
-    of each episode's `simulate` to rounding (their sums run in another order), except
-    `att_dominance`, which needs the potentials and is None (as with `breakdown=False`)."""
-    if not isinstance(planner, Planner):
-        planner = make_planner(scenarios[0].planner, planner)
+    the live episodes and nothing is done per episode inside the loop. The tally does
+    `compute_metrics`' operations in the same order (sums in step order), so the metrics
+    equal those of `simulate_lockstep`'s records bit for bit (of each episode's `simulate`
+    too where the planner is `batch_invariant`), except `att_dominance`, which needs the
+    potentials and is None (as with `breakdown=False`)."""
+    planner = _planner(scenarios[0], planner)
     tally = _advance(scenarios, planner, progress, False)[0]
     assert isinstance(tally, _Tally)
     return [tally.out[e] for e in range(len(scenarios))]
+
+
+def _planner(scn: Scenario, planner: Planner | str | None) -> Planner:
+    """`planner` itself, or the registered planner of that name (None: `scn`'s own kind)
+    with `scn`'s parameters."""
+    return planner if isinstance(planner, Planner) else make_planner(scn.planner, planner)
 
 
 def _advance(scenarios: Sequence[Scenario], planner: Planner,
