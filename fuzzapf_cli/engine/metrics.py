@@ -220,6 +220,8 @@ class MetricsAccumulator:
         self._hdg: float | None = None  # heading of the last moving segment so far
 
     def add(self, rec: Record) -> None:
+        """Take the next chunk of the record (rows in step order, after the previous
+        chunk's)."""
         robot, obs, rho = rec.robot, rec.obstacles, rec.clearance
         if self._last is not None:  # the step from the previous chunk's last row
             robot = np.concatenate([self._last[0][None], robot])
@@ -256,6 +258,8 @@ class MetricsAccumulator:
 
     def result(self, outcome: str, reason: str, dt: float,
                reached_at: float | None = None) -> Metrics:
+        """The metrics of the rows added so far, for a run that ended so (`compute_metrics`'s
+        arguments)."""
         steps = self.n - 1
         return Metrics(
             outcome=outcome,

@@ -76,6 +76,11 @@ class Record:
 
 @dataclass
 class Metrics:
+    """A run's summary (docs/model.md, "Metrics"): how it ended (`outcome` and `reason`),
+    its length in steps and seconds, and the measures of its path and forces, scenario
+    units; None where a measure does not apply (no obstacle, goal not reached, no
+    potentials)."""
+
     outcome: str
     steps: int
     sim_time: float
@@ -90,6 +95,7 @@ class Metrics:
     att_dominance: float | None = None
 
     def to_dict(self) -> dict[str, object]:
+        """The fields by name (a log's /summary, the JSON summary's metrics)."""
         return asdict(self)
 
     @classmethod

@@ -97,6 +97,7 @@ class Accel:
     goal_step: FloatArray  # (E, 2) the target's displacement over the last step
 
     def take(self, keep: NDArray[np.bool_]) -> None:
+        """Keep only the episodes where `keep` (`Episodes.take`)."""
         for name in ("obs", "goal", "obs_half", "goal_half", "obs_h", "goal_h", "goal_step"):
             a = getattr(self, name)
             if a is not None:
@@ -190,6 +191,7 @@ class State:
     obs_vel_seen: FloatArray | None = None
 
     def take(self, keep: NDArray[np.bool_], eps: Episodes) -> None:
+        """Keep only the episodes where `keep` and rebuild `world` (`eps` already taken)."""
         self.x, self.v, self.goal = _keep(self.x, keep), _keep(self.v, keep), _keep(self.goal,
                                                                                    keep)
         seen = None if self.obs_vel_seen is self.obs_vel else _keep(self.obs_vel_seen, keep)
