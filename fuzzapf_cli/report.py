@@ -706,6 +706,11 @@ def _p_value(p: float) -> str:
     return f"{p:.3g}" if p >= 1e-4 else f"{p:.1e}"
 
 
+def counted(n: int, word: str) -> str:
+    """`n word`, the word in the plural unless n is 1 (1 world, 2 worlds, 0 worlds)."""
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
 def sweep_tables(summary: Mapping[str, Any], title: str | None = None) -> Group:
     """A sweep's summary (`sweep.stats.summarize`): per planner the success rate with its
     Wilson interval and the failure rates; the medians (IQR) over the worlds every planner
@@ -727,10 +732,13 @@ def sweep_tables(summary: Mapping[str, Any], title: str | None = None) -> Group:
                         _num(s["iqr_time_to_goal"], digits=3), _num(s["median_path_length"]),
                         _num(s["iqr_path_length"], digits=3))
     head = Text(f"{title}: " if title else "", style="bold")
-    head.append(f"{summary['worlds']} worlds ({summary['episodes']} episodes)", style="")
+    head.append(f"{counted(summary['worlds'], 'world')} "
+                f"({counted(summary['episodes'], 'episode')})", style="")
+    every = "the planner" if len(summary["planners"]) == 1 else "every planner"
+    reached = counted(summary["all_reached"], "world")
     parts: list[RenderableType] = [head, rates,
-                                   Text(f"medians over the {summary['all_reached']} worlds "
-                                        "every planner reached", style="dim"), medians]
+                                   Text(f"medians over the {reached} {every} reached",
+                                        style="dim"), medians]
     if summary["pairs"]:
         pt = table("A", "B", "A only", "B only", "McNemar p")
         for p in summary["pairs"]:

@@ -364,3 +364,21 @@ def test_summary_equals_independent_references(cli: Callable[..., Any],
         if ao + bo:
             assert math.isclose(got["p_value"], stats.binomtest(ao, ao + bo).pvalue,
                                 rel_tol=1e-9)
+
+
+def test_one_episode_one_planner_summary_reads_right(cli: Callable[..., Any],
+                                                     write: Callable[..., Path],
+                                                     tmp_path: Path) -> None:
+    """The smallest sweep: one world, one planner (all successes, no pairs): the interval
+    is Wilson's for 1 of 1 and the tables say '1 world (1 episode)'."""
+    p = write(f"base: {FIG4}\nepisodes: 1\nplanners: [fuzzy]\n", "one")
+    res = cli("sweep", p, "-o", tmp_path / "one.csv", "--workers", 1)
+    assert res.exit_code == 0, res.stderr
+    assert "one: 1 world (1 episode)" in res.stdout
+    assert "medians over the 1 world the planner reached" in res.stdout
+    assert "0 worlds redrawn" in res.stdout and "McNemar" not in res.stdout
+    s = json.loads(cli("sweep", "report", tmp_path / "one.csv", "--json").stdout)
+    z2 = 1.959963984540054 ** 2
+    assert s["pairs"] == [] and s["planners"]["fuzzy"]["successes"] == 1
+    assert math.isclose(s["planners"]["fuzzy"]["wilson95"][0], 1 / (1 + z2),
+                        rel_tol=1e-12)

@@ -126,7 +126,7 @@ def sweep_run(
         "lockstep: together for every planner; episode: each on its own, as `run`.")] = "auto",
     as_json: JsonOpt = False,
 ) -> None:
-    from ..report import SweepProgress
+    from ..report import SweepProgress, counted
     from ..scenario import file_stem
     from ..sweep import LOG_CHOICES, DrawError, TableError, run_sweep
 
@@ -170,7 +170,7 @@ def sweep_run(
         _print_summary(summary, plan.name)
         red = summary["redrawn"]
         out.print(f"{summary['episode_steps']:,} episode-steps in {result.wall_s:.1f} s; "
-                  f"{red['total']} worlds redrawn ({red['overlap']} overlapping, "
+                  f"{counted(red['total'], 'world')} redrawn ({red['overlap']} overlapping, "
                   f"{red['goal_in_obstacle']} goal in an obstacle, {red['invalid']} invalid); "
                   f"results: {target}", markup=False)
     if result.interrupted:
