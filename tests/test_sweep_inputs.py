@@ -382,3 +382,36 @@ def test_one_episode_one_planner_summary_reads_right(cli: Callable[..., Any],
     assert s["pairs"] == [] and s["planners"]["fuzzy"]["successes"] == 1
     assert math.isclose(s["planners"]["fuzzy"]["wilson95"][0], 1 / (1 + z2),
                         rel_tol=1e-12)
+
+
+def test_a_swallowed_interrupt_still_stops_the_sweep(write: Callable[..., Path],
+                                                     tmp_path: Path) -> None:
+    """SIGTERM whose exception a library swallowed (it landed in logging's at-fork lock
+    release as the pool started a worker: the sweep ran on and exited 0) stops the sweep
+    after the batch that finishes next, with the rows so far."""
+    import contextlib
+    import signal
+
+    from fuzzapf_cli.io_safety import Interrupted
+    from fuzzapf_cli.sweep import read_table, run_sweep
+
+    plan = Plan.load(write(f"""\
+        base: {FIG4}
+        episodes: 6
+        planners: [traditional]
+        batch: 1
+        random:
+          sim.max_steps: [5, 10]
+        """))
+    seen: list[int] = []
+
+    def progress(done: int, total: int) -> None:
+        seen.append(done)
+        if len(seen) == 2:
+            with contextlib.suppress(Interrupted):  # as "Exception ignored in ..." does
+                signal.raise_signal(signal.SIGTERM)
+
+    out = tmp_path / "r.csv"
+    result = run_sweep(plan, out, workers=1, progress=progress)
+    assert result.interrupted and result.exit_code == 143
+    assert len(result.rows) == len(read_table(out)) == 1 < 6

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..engine import SimulationError, lockstep_key, lockstep_metrics, simulate
-from ..io_safety import Interrupted, interrupts
+from ..io_safety import Interrupted, checkpoint, interrupts
 from ..planners import make_planner
 from ..scenario import file_stem
 from .draw import REASONS, Plan
@@ -380,6 +380,9 @@ def run_sweep(plan: Plan, out: Path | None, *, workers: int = 1, scheduler: str 
         if time.monotonic() - last_flush > flush_every:
             flush()
             last_flush = time.monotonic()
+        # a signal whose exception a library swallowed (logging's at-fork lock release, as
+        # the pool starts a worker, prints "Exception ignored") still stops the sweep
+        checkpoint()
 
     if parts is not None and todo:
         parts.ready()
