@@ -168,6 +168,17 @@ def test_joint_keeps_apart_an_input_its_controllers_see_differently() -> None:
     _same_bits(got_b, b.evaluate(d, theta))
 
 
+def test_only_the_kernels_kind_compiles() -> None:
+    """`Controller.compiles` for the paper's kind only: a prod AND system is
+    refused by `Joint` (those systems run on the numpy path)."""
+    assert PAPER["eta"].compiles and PAPER["k_v_rep"].compiles
+    spec = PAPER["eta"].spec.model_dump(by_alias=True)
+    prod = Controller(FuzzySystem.model_validate({**spec, "and": "prod"}))
+    assert not prod.compiles
+    with pytest.raises(ValueError, match="compiled kernel's kind"):
+        Joint([prod])
+
+
 def test_controllers_with_the_same_output_sets_share_their_tables() -> None:
     """One table set for both paper controllers, and buckets so fine that a query compares
     against at most two envelope values (one halving step)."""

@@ -326,6 +326,14 @@ class Controller:
         """Compile ``spec`` (default resolution: the spec's)."""
         return cls(spec, resolution)
 
+    @property
+    def compiles(self) -> bool:
+        """Whether the system is of the compiled kernel's kind (two inputs, plain AND = min
+        rules, min–max layer-cake centroid: the paper's), so `Joint` takes it and
+        ``evaluate(..., compiled=True)`` runs it through the kernel when numba is
+        installed."""
+        return self._kernel_plan is not None
+
     # ------------------------------------------------------------------ evaluation
 
     def evaluate(self, *inputs: ArrayLike, compiled: bool = False) -> FloatArray | np.float64:
@@ -336,7 +344,7 @@ class Controller:
         (or a 1-d array of the outputs).
 
         `compiled`: run through the compiled kernel (`fuzzy.kernel`, with numba installed:
-        the ``fast`` extra) where the system is one it covers (the paper's kind); the same
+        the ``fast`` extra) where the system is one it covers (`compiles`); the same
         bits either way. For callers that evaluate many times (the planner in lockstep): the
         first such call in a process imports numba and loads the kernel (~0.6 s).
         """
@@ -559,10 +567,9 @@ class Controller:
 
 
 class Joint:
-    """Controllers of the compiled kernel's kind (two inputs, plain AND = min rules, min–max
-    layer-cake centroid: the paper's) evaluated together on many points through
-    `fuzzy.kernel`, from numpy's memberships, with the same bits as each one's own
-    evaluation.
+    """Controllers of the compiled kernel's kind (`Controller.compiles`: the paper's)
+    evaluated together on many points through `fuzzy.kernel`, from numpy's memberships,
+    with the same bits as each one's own evaluation.
 
     `uses` gives, per controller, which of the call's inputs are its two: an input that
     several controllers take (θ, for both of the paper's) has its memberships computed once
@@ -582,7 +589,7 @@ class Joint:
         # one block of rows per distinct (input, variable): Gaussian sets first, then others
         blocks: dict[tuple[int, Any], tuple[int, Memberships]] = {}
         for ctl, use in zip(controllers, uses, strict=True):
-            if ctl._kernel_plan is None:
+            if not ctl.compiles:
                 raise ValueError(f"{ctl!r} is not of the compiled kernel's kind")
             for i, mf in zip(use, ctl._mf, strict=True):
                 blocks.setdefault((i, mf.key), (i, mf))
@@ -596,7 +603,8 @@ class Joint:
         n_rows = len(gauss)
         self._others = []
         for key, (i, mf) in blocks.items():
-            rest = [j for j in range(mf.size) if j not in mf.gauss_sets()]
+            gauss_sets = mf.gauss_sets()
+            rest = [j for j in range(mf.size) if j not in gauss_sets]
             if rest:
                 for j in rest:
                     where[key][j] = n_rows
@@ -628,7 +636,8 @@ class Joint:
         k = flat[0].shape[0]
         kern = _kernel()
         centroid = kern.min_max_centroid
-        # the inputs of the Gaussian rows' blocks, stacked once for all chunks
+        # each block's input (`gauss_exponents` prepares them all), stacked once for all
+        # chunks
         x = np.array([flat[i] for i in self._inputs], dtype=np.float64)
         outs = np.empty((self._k, k), dtype=np.float64)
         step = self._chunk

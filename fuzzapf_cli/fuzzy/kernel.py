@@ -206,6 +206,7 @@ def _centroids4(w: FloatArray, bk: IntArray, nan: NDArray[np.bool_], vals: Float
         if a2 > a1:
             a1, a2, i1, i2 = a2, a1, i2, i1
         k0, k1, k2, k3 = bk[i0, p], bk[i1, p], bk[i2, p], bk[i3, p]
+        # envelope of the j largest sets: the row of their mask, mask − 1 (all four: 14)
         e0 = (1 << i0) - 1
         e1 = e0 + (1 << i1)
         e2 = e1 + (1 << i2)

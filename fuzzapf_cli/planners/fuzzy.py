@@ -81,7 +81,7 @@ def _joint(eta: object, k_v: object) -> Joint | None:
     once (η takes (d, θ), K'_v (ΔV, θ)); None where either is not of the kernel's kind (e.g.
     a lookup table)."""
     ctls = (eta, k_v)
-    if not all(isinstance(c, Controller) and c._compiled is not None for c in ctls):
+    if not all(isinstance(c, Controller) and c.compiles for c in ctls):
         return None
     return Joint(ctls, uses=((0, 1), (2, 1)))  # type: ignore[arg-type]
 
