@@ -428,3 +428,16 @@ def test_a_sweep_over_a_map_base_keeps_the_map(tmp_path: Path, draws: str) -> No
         assert len(maps) == 1 and scn.obstacles[-1] is maps[0]
         assert maps[0].map.yaml == str(base.parent / "maps" / "dead_end" / "map.yaml")
         assert len(scn.obstacles) > 1  # and the drawn ones beside it
+
+
+def test_a_map_with_nothing_to_avoid_is_a_located_error(tmp_path: Path) -> None:
+    """No occupied cell and unknown cells free: ρ is +∞ everywhere, which every planner
+    turned into an internal error (NaN to integer) or a 'not finite' record; now refused
+    at load, in the scenario, with what to do."""
+    _write(tmp_path, BASE, np.full((6, 6), 254))
+    text = ("robot: {start: [10, 10]}\ngoal: {position: [20, 20]}\n"
+            "map: {yaml: m.yaml, unknown: free}\n")
+    with pytest.raises(ScenarioError, match=r"s\.yaml:3:13: map\.yaml: the map m\.yaml has "
+                       "no cell to avoid"):
+        parse_scenario(text, str(tmp_path / "s.yaml"))
+    parse_scenario(text.replace("free", "occupied"), str(tmp_path / "s.yaml"))  # its rim

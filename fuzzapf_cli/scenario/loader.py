@@ -6,6 +6,7 @@ import functools
 import sys
 from pathlib import Path
 
+import numpy as np
 from pydantic import (
     ValidationError,
 )
@@ -109,6 +110,10 @@ def _read_maps(scn: Scenario, base: Path) -> tuple[Scenario, list[tuple[Loc, str
             return scn, [(sources[i], why)]
         new = ob.model_copy(update={"map": ob.map.model_copy(update={"yaml": str(where)})})
         new._body, new._map_files = _grid(where, ob.map.unknown, scn.units.meters_per_unit)
+        if not np.isfinite(new._body.sdf).all():  # no wall anywhere: ρ would be infinite
+            return scn, [(sources[i], f"the map {where.name} has no cell to avoid (no "
+                          "occupied cell, and unknown cells free): leave the map out, or "
+                          "give it unknown: occupied")]
         obstacles[i] = new
     out = scn.model_copy(update={"obstacles": obstacles, "map": None})
     return out, body_problems(out, [i for i, ob in enumerate(obstacles) if ob.map is not None])
