@@ -441,3 +441,29 @@ def test_a_map_with_nothing_to_avoid_is_a_located_error(tmp_path: Path) -> None:
                        "no cell to avoid"):
         parse_scenario(text, str(tmp_path / "s.yaml"))
     parse_scenario(text.replace("free", "occupied"), str(tmp_path / "s.yaml"))  # its rim
+
+
+def test_map_gradient_is_the_interpolants_slope() -> None:
+    """∂ρ/∂X is the unit slope of ρ itself (central differences), off the cell-centre lines
+    where the bilinear interpolant is smooth, on a random yawed map."""
+    rng = np.random.default_rng(8)
+    occ = rng.random((12, 14)) < 0.2
+    cells = np.where(occ, 100, 0).astype(np.int8)
+    res, yaw, origin = 0.4, 0.7, np.array([1.0, -2.0])
+    g = Grid.from_cells(cells, res, origin, yaw, unknown_occupied=False)
+    pm = rng.uniform([0.0, 0.0], [14 * res, 12 * res], size=(400, 2))
+    frac = (pm / res - 0.5) % 1.0
+    pm = pm[((frac > 1e-3) & (frac < 1 - 1e-3)).all(axis=1)]  # off the centre lines
+    c, s = math.cos(yaw), math.sin(yaw)
+    world = origin + pm @ np.array([[c, s], [-s, c]])
+    _, part = g.clearance(world[:, None, :])
+    n_hat = g.gradient(world[:, None, :], part)[:, 0]
+    h = 1e-7
+    num = np.stack([(g.clearance((world + dx)[:, None, :])[0][:, 0]
+                     - g.clearance((world - dx)[:, None, :])[0][:, 0]) / (2 * h)
+                    for dx in (np.array([h, 0.0]), np.array([0.0, h]))], axis=-1)
+    norm = np.hypot(num[:, 0], num[:, 1])
+    ok = norm > 1e-3
+    assert ok.mean() > 0.95
+    assert np.allclose(n_hat[ok], num[ok] / norm[ok, None], atol=1e-5)
+    assert np.allclose(np.hypot(n_hat[ok, 0], n_hat[ok, 1]), 1.0)
