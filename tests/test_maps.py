@@ -131,7 +131,9 @@ def test_log_carries_the_map_bytes_the_loader_read(tmp_path: Path) -> None:
     from fuzzapf_cli.scenario import parse_scenario
 
     (tmp_path / "~").mkdir()
-    y = _write_map(tmp_path, np.full((4, 6), 255), name="~/m.pgm")
+    px = np.full((4, 6), 255)
+    px[0, 5] = 0  # one wall, far from the robot (a map with none is refused)
+    y = _write_map(tmp_path, px, name="~/m.pgm")
     scn_file = tmp_path / "s.yaml"
     scn_file.write_text(_map_scenario(y))
     scn = parse_scenario(scn_file.read_text(), str(scn_file))
