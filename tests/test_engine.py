@@ -398,3 +398,18 @@ def test_lockstep_refuses_episodes_of_different_structure():
 
     with pytest.raises(ValueError, match="share dt"):
         simulate_lockstep([_scn(), _scn(sim={"dt": 0.5, "max_steps": 10})], "traditional")
+
+
+def test_lockstep_refuses_episodes_whose_obstacle_kinds_differ_in_order():
+    """A disc then a segment beside a segment then a disc: their bodies stack obstacle by
+    obstacle, so advanced together the second episode met the first one's kinds (it ended
+    at step 66, alone at 71). They do not share a lockstep_key and are refused."""
+    from fuzzapf_cli.engine import lockstep_key, lockstep_metrics, simulate_lockstep
+
+    disc, wall = {"position": [4, 1]}, {"segment": [[6, -1], [6, -3]]}
+    a, b = _scn(obstacles=[disc, wall]), _scn(obstacles=[wall, disc])
+    assert lockstep_key(a) != lockstep_key(b)
+    assert lockstep_key(a) == lockstep_key(_scn(obstacles=[{"position": [9, 2]}, wall]))
+    for run in (simulate_lockstep, lockstep_metrics):
+        with pytest.raises(ValueError, match="kinds in order"):
+            run([a, b], "traditional")

@@ -75,7 +75,7 @@ def simulate_lockstep(
     """Simulate several episodes together, one planner for all (an instance, a registered
     name, or the first scenario's own): every phase works on all live episodes at once, and
     each episode's run equals `simulate` of its scenario. Episodes must share what
-    `lockstep_key` names and the kinds of their obstacles, in order.
+    `lockstep_key` names (ValueError otherwise).
 
     `breakdown=False` skips recomputing the per-obstacle breakdown for the record: its
     planner channels (f_att, f_rep, gains, fuzzy inputs) are NaN and its potentials None, so

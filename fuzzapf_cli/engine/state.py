@@ -259,10 +259,10 @@ def _setup(scenarios: Sequence[Scenario], predicts: bool = True,
     key = lockstep_key(first)
     if any(lockstep_key(s) != key for s in scenarios):
         raise ValueError("episodes advanced together must share dt, the number of obstacles, "
-                         "whether the robot has max_accel, its kinematic model and which "
-                         "of the model's limits are set")
+                         "whether the robot has max_accel, its kinematic model, the "
+                         "obstacles' kinds in order and which of the model's limits are set")
     n = len(scenarios)
-    # one row per episode: m's two factors, cruise speed, max_speed, max_accel, the robot's
+    # one row per episode: m, cruise speed, max_speed, max_accel, the robot's
     # velocity, start, radius, the goal's position, velocity, acceleration, tolerance, H
     rows = np.array([_numbers(s, predicts) for s in scenarios], dtype=float)
     m = rows[:, 0].copy()
@@ -350,11 +350,16 @@ def _accel(a_obs: FloatArray, a_goal: FloatArray, horizon: FloatArray, t_max: Fl
 
 def lockstep_key(scn: Scenario) -> tuple[object, ...]:
     """What episodes advanced together must share: dt, the number of obstacles, whether the
-    robot has max_accel, its kinematic model and which of the model's optional limits are
-    set (a limit is an array over all episodes or absent)."""
+    robot has max_accel, its kinematic model, the obstacles' kinds in order (their bodies are
+    stacked over the episodes obstacle by obstacle: `scenario.episode_bodies`) and which of
+    the model's optional limits are set (a limit is an array over all episodes or absent)."""
     cfg = scn.robot.kinematics
     values = vars(cfg)  # a model's field values (hasattr on a missing one is slow)
-    return (scn.sim.dt, len(scn.obstacles), scn.robot.max_accel is not None, cfg.model,
+    # each obstacle's class (which may bring a shape of its own) and kind (a radius is set
+    # exactly for discs: the common case skips `Obstacle.kind`, which builds the outline)
+    kinds = tuple((type(o), "disc" if o.radius is not None else o.kind)
+                  for o in scn.obstacles)
+    return (scn.sim.dt, len(scn.obstacles), scn.robot.max_accel is not None, cfg.model, kinds,
             *(values[f] is None for f in ("max_accel", "max_alpha") if f in values))
 
 

@@ -111,13 +111,6 @@ def log_path(log_dir: Path, plan: Plan, episode: int, g: int, planner: str) -> P
     return log_dir / f"{file_stem(plan.name)}-ep{episode}-g{g}-{file_stem(planner)}.mcap"
 
 
-def _structure(scn: Any) -> tuple[Any, ...]:
-    """What episodes advanced in lockstep must share (`engine.lockstep_key`), and the
-    obstacles' kinds in order (disc, polygon, map; and the class, which may bring a shape of
-    its own), whose shapes are stacked over the episodes."""
-    return (lockstep_key(scn), tuple((type(o).__name__, o.kind) for o in scn.obstacles))
-
-
 def _alone(scn: Any, planner: Any) -> tuple[Any, str | None]:
     # the same tally as a lockstep group's, so a row does not depend on its batch's other
     # episodes even in the last digit (sums over steps run in one order)
@@ -143,12 +136,12 @@ def _run(plan: Plan, eps: list[Any], grid: int, name: str, logs: str, log_dir: P
     """The rows of episodes `eps` at grid point `grid` with planner `name`.
 
     `lockstep` None (auto): lockstep when the planner is `batch_invariant`. With `lockstep` the
-    episodes that share their structure (dt, obstacle kinds, an acceleration limit or not)
-    advance together through `engine.lockstep_metrics`, whose metrics equal `simulate`'s
-    (tested); a row's `wall_s` is then its group's wall time divided by the group's size. A
-    group that fails (a SimulationError) is run episode by episode, so only the episode at
-    fault gets the `error` outcome. Logs are written from a per-episode rerun, which has the
-    full record."""
+    episodes that share their structure (`engine.lockstep_key`: dt, the obstacles' kinds in
+    order, the robot's model and which limits it has) advance together through
+    `engine.lockstep_metrics`, whose metrics equal `simulate`'s (tested); a row's `wall_s` is
+    then its group's wall time divided by the group's size. A group that fails (a
+    SimulationError) is run episode by episode, so only the episode at fault gets the `error`
+    outcome. Logs are written from a per-episode rerun, which has the full record."""
     scns = [plan.scenario(ep, grid) for ep in eps]
     results: list[tuple[Any, str | None, float]] = [(None, None, 0.0)] * len(eps)
     shared = "planner" not in plan.drawn_sections  # one planner (one set of gains) for all
@@ -157,7 +150,7 @@ def _run(plan: Plan, eps: list[Any], grid: int, name: str, logs: str, log_dir: P
         lockstep = bool(planner is not None and planner.batch_invariant)
     groups: dict[tuple[Any, ...], list[int]] = {}
     for j, scn in enumerate(scns):
-        groups.setdefault(_structure(scn) if lockstep and shared else (j,), []).append(j)
+        groups.setdefault(lockstep_key(scn) if lockstep and shared else (j,), []).append(j)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for idx in groups.values():
