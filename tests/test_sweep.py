@@ -282,7 +282,9 @@ def test_sigterm_stops_cleanly_with_rows(write: Callable[..., Path], tmp_path: P
                              str(out), "--workers", "2"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
-    while not (out.with_name("r.csv.parts").is_dir() or out.exists()):
+    # a finished batch's part file, not the folder: the sweep makes the folder before
+    # any batch runs, and a signal then would leave no rows
+    while not (any(out.with_name("r.csv.parts").glob("*.jsonl")) or out.exists()):
         assert time.monotonic() < deadline and proc.poll() is None, proc.stderr
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
