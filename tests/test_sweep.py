@@ -267,6 +267,30 @@ def test_an_unwritable_output_folder_stops_before_any_batch(write: Callable[...,
     assert seen == []
 
 
+def test_sweep_id_is_hashed_once(write: Callable[..., Path], tmp_path: Path,
+                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every row carries the sweep's id; hashing the file and base per row cost ~0.25 ms a
+    row with a base scenario."""
+    import hashlib
+
+    from fuzzapf_cli.sweep import draw
+
+    calls = []
+    real = hashlib.sha256
+
+    def counted(*args: Any) -> Any:
+        calls.append(1)
+        return real(*args)
+
+    plan = Plan.load(write(CLUTTER))
+    monkeypatch.setattr(draw.hashlib, "sha256", counted)
+    rows = run_sweep(plan, tmp_path / "r.csv", workers=1).rows
+    assert len(calls) == 1 and {r["sweep_id"] for r in rows} == {plan.sweep_id}
+    h = real(plan.text.encode())
+    h.update(json.dumps(plan.base, sort_keys=True).encode())
+    assert plan.sweep_id == h.hexdigest()[:12]
+
+
 def test_resume_refuses_another_sweep(write: Callable[..., Path], tmp_path: Path) -> None:
     out = tmp_path / "r.csv"
     run_sweep(Plan.load(write(CLUTTER)), out)

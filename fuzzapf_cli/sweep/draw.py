@@ -14,6 +14,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -130,9 +131,10 @@ class Plan:
     def name(self) -> str:
         return self.spec.name or "sweep"
 
-    @property
+    @cached_property
     def sweep_id(self) -> str:
-        """A short hash of the sweep file and base: results of another file are not resumed."""
+        """A short hash of the sweep file and base: results of another file are not resumed.
+        Hashed once (every row carries it; with a base scenario it took ~0.25 ms a row)."""
         h = hashlib.sha256(self.text.encode())
         h.update(json.dumps(self.base, sort_keys=True).encode())
         return h.hexdigest()[:12]
