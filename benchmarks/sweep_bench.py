@@ -44,23 +44,9 @@ from fuzzapf_cli.sweep import Plan, run_sweep, summarize
 
 
 def floor(episodes: int, k: int, steps: int) -> float:
-    """Episode-steps/s (CPU time) of the bare batched traditional force sum (eqs 3, 4)."""
-    rng = np.random.default_rng(0)
-    x = np.zeros((episodes, 2))
-    goal = np.tile([250.0, 0.0], (episodes, 1))
-    ang = rng.uniform(0, 2 * np.pi, (episodes, k))
-    obs = np.stack([50 + 12 * np.cos(ang), 12 * np.sin(ang)], axis=-1)
-    r, rho0, xi, eta, speed = 0.25, 1e4, 100.0, 50.0, 0.125
-    t0 = time.process_time()
-    for _ in range(steps):
-        d = x[:, None, :] - obs
-        dist = np.hypot(d[..., 0], d[..., 1])
-        rho = dist - r
-        mag = eta * (1 / rho - 1 / rho0) / rho**2
-        rep = (mag / dist)[..., None] * d
-        f = -xi * (x - goal) + rep.sum(axis=1)
-        x = x + f * (speed / np.hypot(f[:, 0], f[:, 1]))[:, None]
-    return episodes * steps / (time.process_time() - t0)
+    """Episode-steps/s of the bare batched traditional force sum (eqs 3, 4): `floor_on` with
+    every episode live at every step."""
+    return floor_on([episodes] * steps, k)
 
 
 def floor_on(live: list[int], k: int) -> float:

@@ -55,13 +55,9 @@ grid:
 
 
 @pytest.fixture
-def write(tmp_path: Path) -> Callable[..., Path]:
-    def w(text: str, name: str = "sweep") -> Path:
-        p = tmp_path / f"{name}.yaml"
-        p.write_text(textwrap.dedent(text), encoding="utf-8")
-        return p
-
-    return w
+def write(write_scenario: Callable[[str, str], Path]) -> Callable[..., Path]:
+    """conftest's writer, files named sweep.yaml unless told."""
+    return lambda text, name="sweep": write_scenario(text, name)
 
 
 def _strip(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
